@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
 
-from .geometry import directions_from_degrees
+from .geometry import directions_from_degrees, half_angle_degrees
 
 ANGLE_COLUMNS = ("theta_i", "phi_i", "theta_o", "phi_o")
 RGB_COLUMNS = ("r", "g", "b")
@@ -71,9 +72,20 @@ class Measurements:
         return ("value",) if self.channels == 1 else RGB_COLUMNS
 
     def directions(self):
-        """(ωi, ωo) as ``(n, 3)`` unit vectors in the local frame."""
-        wi, wo = directions_from_degrees(self.theta_i, self.phi_i, self.theta_o, self.phi_o)
-        return np.asarray(wi), np.asarray(wo)
+        """(ωi, ωo) as ``(n, 3)`` unit vectors in the local frame (read-only, computed once)."""
+        return self._directions
+
+    @cached_property
+    def _directions(self) -> tuple[np.ndarray, np.ndarray]:
+        # The arrays are immutable, so the geometry is computed once per object: a model
+        # comparison or a refit from Python then pays for it once.
+        wi, wo = (_frozen(v) for v in directions_from_degrees(self.theta_i, self.phi_i, self.theta_o, self.phi_o))
+        return wi, wo
+
+    @cached_property
+    def half_angles(self) -> np.ndarray:
+        """θh in radians of every sample: the angle between N and the half vector (computed once)."""
+        return _frozen(np.deg2rad(half_angle_degrees(*self._directions)))
 
     def in_plane(self, tolerance: float = 1e-6) -> np.ndarray:
         """Mask of samples whose ωi, ωo and N share a plane (Δφ ≡ 0 or 180°, or θ = 0)."""

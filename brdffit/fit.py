@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache, partial
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -25,7 +25,6 @@ from . import _export_cache, init as initial
 from ._numerics import float64
 from .data import Measurements
 from .evaluate import evaluate
-from .geometry import half_angle_degrees
 from .models import Model, get, names
 from .params import to_bounded, to_unbounded, transform_for
 from .residuals import LOSSES, default_loss, metrics, prepare, residual_vector, sample_mask
@@ -103,6 +102,31 @@ def _jacobian_and_prediction(layout: Layout, q, args):
     """∂r/∂q in natural coordinates and the model's prediction at q, in one call."""
     prediction = layout.model.brdf(layout.params(q), args[0], args[1])
     return jax.jacfwd(_residuals)(q, args, layout), prediction
+
+
+def _natural_vector(layout: Layout, params: Mapping) -> jax.Array:
+    """The natural coordinates (:attr:`Layout.natural`) of the parameter values (jax-traceable)."""
+    entries = [params[name] for name, *_ in layout.free]
+    entries += [params[f"w_{k}"] for k in range(layout.n_lobes - 1)] if layout.weights_free else []
+    return jnp.stack(entries) if entries else jnp.zeros(0)
+
+
+@partial(jax.jit, static_argnums=(0, 1, 2, 3, 4))
+def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacobian: bool, u0, args):
+    """Every start for ``max_steps``, then the parameters at the lowest cost, in one dispatch.
+
+    With ``with_jacobian``, also the natural-coordinate Jacobian and the prediction
+    at that point: what :func:`_summarise` needs when nothing ended at a bound
+    (the common case), so a fit costs one round trip to the device, not four.
+    """
+    solutions, results, steps, costs = solve_batch(residual_function(layout), u0, args, rtol, atol, max_steps)
+    best = jnp.argmin(jnp.where(jnp.isfinite(costs), costs, jnp.inf))
+    params = layout.params(solutions[best])
+    out = (solutions, results, steps, costs, jnp.stack([params[n] for n in layout.model.param_names]))
+    if with_jacobian:
+        natural = replace(layout, natural=True)
+        out += _jacobian_and_prediction(natural, _natural_vector(natural, params), args)
+    return out
 
 
 def _residuals(u, args, layout: Layout):
@@ -394,17 +418,21 @@ def fit(measurements: Measurements, model: Model | str | Sequence[str], *, init:
     data = prepare(measurements, loss, sample_mask(measurements, theta_max, retro_hole))
     layout = Layout(model, free, tuple(sorted(fix.items())), bool(weight_names) and not fixed_weights,
                     data.logarithmic)
-    theta_h = np.deg2rad(half_angle_degrees(data.wi, data.wo))
+    theta_h = measurements.half_angles
     _check_data(measurements, data.used, layout.n_free, theta_h, data.n_values)
 
-    starts = _starts(measurements, model, data, theta_h, init, fix, limits, int(multistart))
-    args = tuple(jnp.asarray(a, jnp.float64) for a in data.as_args())
-    u0 = jnp.asarray(np.stack([layout.unbounded(s) for s in starts]))
+    args = jax.device_put(tuple(np.asarray(a, np.float64) for a in data.as_args()))
+    starts = _starts(measurements, model, data, theta_h, init, fix, limits, int(multistart), args[:2])
+    u0 = np.stack([layout.unbounded(s) for s in starts])
     # All starts run together for at most SCREEN_STEPS: a vmapped while_loop runs as long as its
     # slowest member, so a start that wanders must not hold the others.  Only the best one then
     # continues, alone, up to max_steps.
     screen = min(int(max_steps), SCREEN_STEPS)
-    solutions, results, steps, costs = (np.array(a) for a in _solve(layout, u0, args, rtol, atol, screen))
+    speculative = not model.is_mixture  # a mixture's lobes may be relabelled before its covariance
+    screened = jax.device_get(_export_cache.call(
+        partial(_screen, layout, rtol, atol, screen, speculative),
+        f"screen|{layout_key(layout)}|{rtol}|{atol}|{screen}|{speculative}", u0, args))
+    solutions, results, steps, costs, best_values = screened[:5]
     finite = np.isfinite(costs)
     if not finite.any():
         raise ValueError(f"{measurements.source or 'measurements'}: the model is not finite at any start")
@@ -439,23 +467,31 @@ def fit(measurements: Measurements, model: Model | str | Sequence[str], *, init:
             u_final, index, taken, cost = solutions[best], 0, int(steps[best]), float(costs[best])
     reference = min(cost, float(costs[best]))  # the screen's costs, against the best the screen saw
     agreed = int(np.sum(finite & (costs <= reference * (1 + 1e-6) + 1e-300)))
+    # the screen's Jacobian is at its lowest-cost start: usable when that start is the answer
+    at_screen_best = speculative and final_layout is layout and np.array_equal(u_final, solutions[best])
+    evaluated = (dict(zip(model.param_names, best_values.tolist())), *screened[5:]) if at_screen_best else None
     result = _summarise(measurements, model, loss, final_layout, data, args, u_final, starts[best], index, taken,
                         cost, {"count": len(starts), "agreed": max(agreed, 1), "converged": int(success.sum()),
-                               "costs": [_finite(c) for c in costs]}, dict(options or {}), pinned, layout.n_free)
+                               "costs": [_finite(c) for c in costs]}, dict(options or {}), pinned, layout.n_free,
+                        evaluated)
     if throw and not result.converged:
         raise FitError(f"{model.name}: the fit did not converge: {result.statistics['status']}: "
                        f"{result.statistics['message']}", result)
     return result
 
 
-def _starts(measurements, model, data, theta_h, init, fix, limits, count) -> list[dict[str, float]]:
-    """Starting points: a roughness grid with linear amplitudes, the user's init, the fixed values."""
+def _starts(measurements, model, data, theta_h, init, fix, limits, count, directions=None) -> list[dict[str, float]]:
+    """Starting points: a roughness grid with linear amplitudes, the user's init, the fixed values.
+
+    ``directions``: (ωi, ωo) already on the device, if the caller has them.
+    """
     sigma = initial.beckmann_width(measurements, data.used, theta_h)
     shapes = initial.starting_shapes(model, sigma, count)
+    wi, wo = directions if directions is not None else (data.wi, data.wo)
     starts = []
     for shape in shapes:
         shape = {k: fix.get(k, v) for k, v in shape.items()}
-        lobes = initial.lobe_values(model, shape, data.wi, data.wo)
+        lobes = initial.lobe_values(model, shape, wi, wo)
         starts.append(initial.linear_amplitudes(model, shape, lobes, data))
     if init:
         starts = ([dict(starts[0], **init)] + starts)[: max(count, 1)] if count > 1 else [dict(starts[0], **init)]
@@ -470,8 +506,16 @@ def _starts(measurements, model, data, theta_h, init, fix, limits, count) -> lis
 
 
 def _summarise(measurements, model, loss, layout, data, args, u_best, start, result_index, steps, cost, starts,
-               options, pinned, n_free) -> FitResult:
-    params = {k: float(v) for k, v in _params(layout, jnp.asarray(u_best)).items()}
+               options, pinned, n_free, evaluated=None) -> FitResult:
+    """The :class:`FitResult` at ``u_best``.
+
+    ``evaluated``: (parameter values, natural Jacobian, prediction) already
+    computed at ``u_best`` with every parameter of ``layout`` free (from :func:`_screen`).
+    """
+    if evaluated is None:
+        params = {k: float(v) for k, v in _params(layout, jnp.asarray(u_best)).items()}
+    else:
+        params = evaluated[0]
     fixed_names = tuple(name for name, _ in layout.fixed if name not in pinned)
     at_bound = dict(pinned)
     for index, (name, kind, _, _) in enumerate(layout.free):
@@ -501,8 +545,11 @@ def _summarise(measurements, model, loss, layout, data, args, u_best, start, res
     n_values = data.n_values
     dof = n_values - n_free
     covariance_scaled = loss != "chi2"
-    jac, prediction = (np.asarray(a) for a in _export_cache.call(
-        partial(_jacobian_and_prediction, natural), f"jacobian|{layout_key(natural)}", jnp.asarray(q), args))
+    if evaluated is not None and not at_bound:
+        jac, prediction = evaluated[1:]
+    else:
+        jac, prediction = (np.asarray(a) for a in _export_cache.call(
+            partial(_jacobian_and_prediction, natural), f"jacobian|{layout_key(natural)}", jnp.asarray(q), args))
     if names_q:
         covariance = covariance_from_jacobian(jac, cost / dof if covariance_scaled else 1.0)
     else:

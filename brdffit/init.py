@@ -20,14 +20,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .data import Measurements
-from .geometry import half_angle_degrees
 from .models import Model
 from .models.registry import CHANNEL_NAMES, HORIZON, LOBES
-
-
-def half_angles(measurements: Measurements) -> np.ndarray:
-    """θh (radians) of every sample."""
-    return np.deg2rad(half_angle_degrees(*measurements.directions()))
 
 
 def beckmann_width(measurements: Measurements, used: np.ndarray, theta_h: np.ndarray | None = None) -> float:
@@ -38,7 +32,7 @@ def beckmann_width(measurements: Measurements, used: np.ndarray, theta_h: np.nda
     half-angle is the median θh of the samples just around half the peak.
     """
     y = measurements.values.reshape(len(measurements), -1).mean(axis=1)[used]
-    theta_h = (half_angles(measurements) if theta_h is None else theta_h)[used]
+    theta_h = (measurements.half_angles if theta_h is None else theta_h)[used]
     excess = y - np.quantile(y, 0.05)
     order = np.argsort(theta_h)
     peak = np.max(excess[order][: max(3, len(order) // 50)])

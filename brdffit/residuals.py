@@ -28,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .data import Measurements
-from .geometry import directions_from_degrees, separation_degrees
+from .geometry import separation_degrees
 
 LOSSES = ("chi2", "absolute", "relative", "log", "ngan", "low_e1", "low_e2")
 LOSS_HELP = {
@@ -100,8 +100,8 @@ def prepare(measurements: Measurements, loss: str, mask: np.ndarray | None = Non
     theta_i, theta_o = np.deg2rad(m.theta_i)[:, None], np.deg2rad(m.theta_o)[:, None]
     factor, offset, slope, logarithmic = loss_terms(loss, y, stderr, weight, np.cos(theta_i), np.sin(theta_i),
                                                     np.sin(theta_o), used)
-    wi, wo = directions_from_degrees(m.theta_i, m.phi_i, m.theta_o, m.phi_o)
-    return ResidualData(np.asarray(wi), np.asarray(wo), y, factor, offset, slope, logarithmic, used)
+    wi, wo = m.directions()
+    return ResidualData(wi, wo, y, factor, offset, slope, logarithmic, used)
 
 
 def loss_terms(loss: str, y, stderr, weight, cos_i, sin_i, sin_o, used):

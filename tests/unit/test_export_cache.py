@@ -29,7 +29,7 @@ def test_exported_solver_gives_the_traced_result(measurements, tmp_path):
         assert len(list(tmp_path.iterdir())) > len(stored)
     finally:
         _export_cache.enable(None)
-    assert len(stored) == 2  # the screening solve and the covariance Jacobian
+    assert len(stored) == 1  # the screening solve, which also returns the covariance Jacobian
     for result in (first, second):
         for name in plain.values:
             assert result.values[name] == pytest.approx(plain.values[name], rel=1e-12)
