@@ -1,7 +1,7 @@
 """Batched fitting throughput: brdffit.fit_batch against scipy.optimize.least_squares(method="lm")
 in a Python loop, on the same texel problems, in one run.
 
-    pip install -e ".[bench]" && python benchmarks/bench_batch.py [--n 10000] [--scipy 2000]
+    pip install -e ".[bench]" && python benchmarks/bench_batch.py [--n 10000] [--scipy 2000] [--devices N]
 
 Problems: the Beckmann + diffuse model (kd, ks, σ; exact Smith masking), 64
 samples each (a cosine-weighted random design, one per problem), truths drawn
@@ -11,6 +11,8 @@ starts as brdffit (its grid starts), on the first ``--scipy`` problems (its rate
 is steady, so a subset measures it); both are timed after compilation.  The
 recovered values are compared problem by problem, in units of the standard error.
 Peak memory is the process's peak resident set growth during the batched fit.
+brdffit runs as the CLI does, the CPU split into one JAX device per core and the
+batch sharded over them (``--devices 1``: one device); scipy's loop runs on one core.
 """
 
 from __future__ import annotations
@@ -64,7 +66,10 @@ def main():
     parser.add_argument("--n", type=int, default=10_000, help="problems (default 10,000)")
     parser.add_argument("--samples", type=int, default=64, help="samples per problem (default 64)")
     parser.add_argument("--scipy", type=int, default=2_000, help="problems scipy fits (default 2,000)")
+    parser.add_argument("--devices", type=int, default=None,
+                        help="JAX CPU devices, as the CLI sets them (default: one per core; 1: JAX's single device)")
     args = parser.parse_args()
+    brdffit.use_cpu_cores(args.devices)  # before any JAX operation
 
     wi, wo, values, stderr, truth = make_problems(args.n, args.samples)
     problems = brdffit.problems_from_arrays(wi, wo, values, stderr=stderr)

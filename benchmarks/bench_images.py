@@ -1,6 +1,6 @@
 """A whole SVBRDF stack: synthesize SIZE × SIZE texels under 12 lights, fit every texel, report the time.
 
-    python benchmarks/bench_images.py [--size 512] [--model beckmann]
+    python benchmarks/bench_images.py [--size 512] [--model beckmann] [--devices N]
 
 Times (after a small warm-up stack has compiled the solver for the same
 chunk shapes): reading the stack through OpenImageIO and building the
@@ -28,7 +28,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=512, help="texels along each side (default 512)")
     parser.add_argument("--model", default="beckmann", help="model (default beckmann)")
+    parser.add_argument("--devices", type=int, default=None,
+                        help="JAX CPU devices, as the CLI sets them (default: one per core)")
     args = parser.parse_args()
+    print(f"{brdffit.use_cpu_cores(args.devices)} JAX CPU device(s)")
 
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)

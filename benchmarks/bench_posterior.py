@@ -1,16 +1,21 @@
 """emcee with brdffit's jitted log-probability against a numpy-vectorised one, in one run.
 
-    pip install -e ".[bench]" && python benchmarks/bench_posterior.py [STEPS]
+    pip install -e ".[bench]" && python benchmarks/bench_posterior.py [STEPS] [--devices N]
 
 32 walkers × 5,000 steps (default) on 3,000 samples of a 3-parameter Beckmann
 model (kd, ks, σ; exact Smith masking; Gaussian likelihood with stderr; the
 same priors), same emcee settings and seed.  It also times the
 log-probability calls alone, so the rest is emcee's per-step Python cost.
+
+brdffit runs as the CLI does: the CPU split into one JAX device per core
+(:func:`brdffit.use_cpu_cores`), the walkers sharded over them; ``--devices 1``
+keeps JAX's single CPU device.  The numpy baseline runs on one core, as
+numpy's element-wise code does.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
 import emcee
@@ -22,7 +27,7 @@ from scipy.special import erfc
 import brdffit
 import data_synth
 from brdffit.fit import Layout
-from brdffit.posterior import Target, _arguments, _batched
+from brdffit.posterior import Target, _arguments, walker_log_probability
 from brdffit.priors import default_prior
 
 
@@ -59,15 +64,12 @@ def main(steps: int = 5000, walkers: int = 32):
                         False, natural=True)
         target = Target(layout, tuple((n, priors[n], *bounds[n]) for n in priors), "gaussian", False, 4.0, False)
         _, args = _arguments(data, "gaussian", False, None)
-        jitted = _batched(target)
-
-        def jax_log_prob(theta):
-            return np.asarray(jitted(jnp.asarray(theta), args))
+        jax_log_prob = walker_log_probability(target, args)
 
         start = np.array([0.1, 0.5, 0.2]) + 1e-4 * np.random.default_rng(0).standard_normal((walkers, 3))
         a, b = jax_log_prob(start), numpy_log_prob(start)
-        print(f"{len(data)} samples, {walkers} walkers × {steps} steps; max |Δ log p| jax vs numpy at the start: "
-              f"{np.max(np.abs(a - b)):.2e}")
+        print(f"{len(data)} samples, {walkers} walkers × {steps} steps; brdffit on {len(jax.devices())} JAX "
+              f"device(s); max |Δ log p| jax vs numpy at the start: {np.max(np.abs(a - b)):.2e}")
         jax_log_prob(start[: walkers // 2])  # compile both batch shapes emcee uses
 
         results = {}
@@ -94,4 +96,9 @@ def main(steps: int = 5000, walkers: int = 32):
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 5000)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("steps", nargs="?", type=int, default=5000)
+    parser.add_argument("--devices", type=int, default=None, help="JAX CPU devices (default: one per core)")
+    options = parser.parse_args()
+    brdffit.use_cpu_cores(options.devices)
+    main(options.steps)

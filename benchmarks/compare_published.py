@@ -18,15 +18,19 @@ For every MERL material with a published fit in the chosen tables:
      narrower than its 2.5° θo step, so fitted roughness then follows the grid;
 2. brdffit fits each table's model (+ Lambertian diffuse, RGB, one shared
    shape) with the paper's metric as its loss, all materials as one batch
-   (``brdffit.fit_batch``), from its own vectorised starts and from a second
-   start set at small roughness; the lower cost wins;
+   (``brdffit.fit_batch``), from a grid of 10 starts over the
+   Beckmann-equivalent σ = 0.002 … 1 (``SECOND_START`` adds a start at small
+   roughness; the lower cost wins); Blinn–Phong's n is bounded to [1, 1e6];
 3. the published parameters are evaluated (as bbm defines the model, see
    brdffit.datasets.published) on the same samples with the same metric;
 4. a CSV and a Markdown table (material, model, brdffit error, published
    error, ratio, brdffit roughness ± stderr, published roughness) and a PNG of
    the ratios are written to DIR, and the summary is printed: the median
    ratio, the share of pairs where brdffit ≤ published, Spearman's ρ between
-   fitted and published roughness per model, and the wall time.
+   fitted and published roughness per model, and the wall time.  Each table
+   is also ranked against its paper's Cook–Torrance table, by brdffit's and
+   by the published roughness: how far the paper's own tables agree bounds
+   the agreement to expect.
 
 Ward in brdffit is anisotropic (αx, αy): its roughness is reported as
 √(αx αy), with the ratio αx/αy in the CSV; the published Ward is isotropic.
@@ -58,6 +62,10 @@ GROUPS = {"ngan": [t for t in TABLES if t.startswith("ngan")], "low": [t for t i
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 GRID, ROUGHNESS = 10, (0.002, 1.0)  # fit_batch's start grid: 10 roughness values from 0.002 to 1
 SECOND_START = False  # also start every fit from σ = 0.01 and keep the better (not needed with ROUGHNESS)
+# Blinn–Phong's n has bounds [0, 1e6]. fit_batch maps that range through a logit, which reads every n < 123
+# (u < −9) as "at the lower bound" and gives it no stderr. On [1, 1e6] it takes the log-logit map instead:
+# the same fits (n ≥ 9 for every Ngan material), with a stderr.
+BOUNDS = {"blinn_phong": {"n": (1.0, 1e6)}}
 
 
 def spherical_design(n_theta_i=8, n_theta_o=32, n_phi_o=20, theta_max=80.0):
@@ -152,9 +160,11 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
         problems = brdffit.problems_from_arrays(wi, wo, values, loss=loss)
         t0 = time.perf_counter()
         # measured highlights are far sharper than the texel default grid (σ ≥ 0.02) assumes
-        first = brdffit.fit_batch(problems, model, grid=GRID, roughness=ROUGHNESS)
+        bounds = BOUNDS.get(model)
+        first = brdffit.fit_batch(problems, model, bounds=bounds, grid=GRID, roughness=ROUGHNESS)
         if SECOND_START:
-            second = brdffit.fit_batch(problems, model, starts=small_roughness_starts(model, problems, first))
+            second = brdffit.fit_batch(problems, model, bounds=bounds,
+                                       starts=small_roughness_starts(model, problems, first))
             take_second = second.chi2 < first.chi2
         else:
             second, take_second = first, np.zeros(len(first), bool)
@@ -194,9 +204,25 @@ def _angles(wi, wo):
     return ti, pi, to, po
 
 
+def beckmann_equivalent(model, roughness):
+    """σ for Cook–Torrance, α for Ward, √(2/(n + 2)) for Blinn–Phong (Walter 2007): all grow with roughness."""
+    roughness = np.asarray(roughness, float)
+    return np.sqrt(2.0 / (roughness + 2.0)) if model == "blinn_phong" else roughness
+
+
 def summarise(rows, tables, wall, timing):
+    """The summary; ``spearman_vs_reference`` ranks against the same paper's first table (its Cook–Torrance).
+
+    ``fitted`` is brdffit's roughness against the reference table's published
+    one; ``published`` is this table's published roughness against it, that is,
+    how far the paper's own tables agree with each other.
+    """
     ratios = np.array([r["ratio"] for r in rows])
     per_table = {}
+
+    def column(table, key):
+        return {r["material"]: float(beckmann_equivalent(r["model"], r[key])) for r in rows if r["table"] == table}
+
     for table in tables:
         sel = [r for r in rows if r["table"] == table]
         fitted = np.array([r["brdffit_roughness"] for r in sel])
@@ -205,6 +231,14 @@ def summarise(rows, tables, wall, timing):
         per_table[table] = {"n": len(sel), "median_ratio": float(np.median(t_ratios)),
                             "share_at_least_as_good": float(np.mean(t_ratios <= 1.0)),
                             "spearman_roughness": spearman(fitted, pub), "fit_seconds": timing[table]}
+        reference = next(t for t in TABLES if t.split("_")[0] == table.split("_")[0])
+        if reference != table and reference in tables:
+            ref, fitted, pub = (column(reference, "published_roughness"), column(table, "brdffit_roughness"),
+                                column(table, "published_roughness"))
+            common = sorted(set(ref) & set(pub))
+            ref, fitted, pub = (np.array([values[m] for m in common]) for values in (ref, fitted, pub))
+            per_table[table]["spearman_vs_reference"] = {"reference": reference, "fitted": spearman(fitted, ref),
+                                                         "published": spearman(pub, ref)}
     return {"pairs": len(rows), "median_ratio": float(np.median(ratios)),
             "share_at_least_as_good": float(np.mean(ratios <= 1.0)), "wall_seconds": wall,
             "fit_seconds": float(sum(timing.values())), "tables": per_table}
@@ -225,6 +259,13 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
     for table, s in summary["tables"].items():
         lines.append(f"| {table} | {s['n']} | {s['median_ratio']:.3f} | {s['share_at_least_as_good'] * 100:.1f} % | "
                      f"{s['spearman_roughness']:.3f} | {s['fit_seconds']:.1f} |")
+    checks = {t: s["spearman_vs_reference"] for t, s in summary["tables"].items() if "spearman_vs_reference" in s}
+    if checks:
+        lines += ["", ("Roughness ranks against the same paper's Cook–Torrance table (Beckmann-equivalent "
+                       "σ = √(2/(n + 2)) for Blinn–Phong):"), "",
+                  "| table | reference | ρ, brdffit vs reference | ρ, published vs reference |", "|---|---|---|---|"]
+        lines += [f"| {t} | {c['reference']} | {c['fitted']:.3f} | {c['published']:.3f} |"
+                  for t, c in checks.items()]
     lines += ["", "| material | table | brdffit error | published error | ratio | brdffit roughness ± stderr | "
               "published roughness |", "|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -272,7 +313,10 @@ def main(argv=None) -> int:
     print(f"\n{summary['pairs']} material × model pairs: median ratio {summary['median_ratio']:.3f}, brdffit ≤ "
           f"published on {summary['share_at_least_as_good'] * 100:.1f} %")
     for table, s in summary["tables"].items():
-        print(f"  {table:22s} Spearman ρ(roughness) = {s['spearman_roughness']:.3f}")
+        check = s.get("spearman_vs_reference")
+        against = (f";  against {check['reference']}'s published roughness: brdffit {check['fitted']:.3f}, "
+                   f"published {check['published']:.3f}") if check else ""
+        print(f"  {table:22s} Spearman ρ(roughness) = {s['spearman_roughness']:.3f}{against}")
     print(f"wall time {summary['wall_seconds']:.1f} s (fitting {summary['fit_seconds']:.1f} s); wrote {args.out}/"
           "comparison.csv, comparison.md, ratios.png")
     return 0

@@ -40,7 +40,9 @@ from .solver import ConvergenceError, LeastSquaresResult, least_squares  # noqa:
 from .batch import BatchResult, Problems, fit_batch, problems_from_arrays, problems_from_measurements  # noqa: E402
 from .posterior import Posterior, posterior  # noqa: E402
 from .priors import Prior  # noqa: E402
+from .devices import use_cpu_cores  # noqa: E402
 
 __all__ += ["Comparison", "FitError", "FitResult", "compare", "fit", "LOSSES", "ConvergenceError",
             "LeastSquaresResult", "least_squares", "Posterior", "posterior", "Prior",
-            "BatchResult", "Problems", "fit_batch", "problems_from_arrays", "problems_from_measurements"]
+            "BatchResult", "Problems", "fit_batch", "problems_from_arrays", "problems_from_measurements",
+            "use_cpu_cores"]

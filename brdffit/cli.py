@@ -42,6 +42,22 @@ def _key_values(items, what, convert=float) -> dict:
     return out
 
 
+def _use_cpu_cores() -> None:
+    """One JAX device per CPU core, so batches and walkers run on every core (:mod:`brdffit.devices`).
+
+    ``$BRDFFIT_CPU_DEVICES`` sets the count (``1``: JAX's single CPU device).
+    """
+    import os
+
+    from .devices import use_cpu_cores
+
+    text = os.environ.get("BRDFFIT_CPU_DEVICES", "").strip()
+    try:
+        use_cpu_cores(int(text) if text else None)
+    except ValueError:
+        raise SystemExit(_fail(f"BRDFFIT_CPU_DEVICES={text!r}: expected a whole number ≥ 1")) from None
+
+
 def _enable_compilation_cache() -> None:
     """JAX's persistent compilation cache, so a second run skips compilation.
 
@@ -630,6 +646,7 @@ def main(argv=None) -> int:
         return _fail("brdffit posterior: give --model NAME (or model in the --config file)")
     if args.command in ("fit", "demo", "synth", "show", "posterior", "fit-images", "synth-images", "render"):
         _enable_compilation_cache()
+    _use_cpu_cores()
     try:
         return args.run(args)
     except ValueError as error:  # includes MeasurementFileError: file:line:column

@@ -33,7 +33,9 @@ from typing import Any, Mapping
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import NamedSharding, PartitionSpec
 
+from . import devices
 from ._numerics import float64
 from .data import Measurements
 from .fit import FitResult, Layout, fit as run_fit
@@ -95,6 +97,33 @@ def _batched(target: Target):
     return jax.jit(jax.vmap(partial(_log_probability, target=target), in_axes=(0, None)))
 
 
+def walker_log_probability(target: Target, args):
+    """emcee's vectorised log-probability: a numpy (W, D) array of walkers → (W,).
+
+    With several JAX devices (GPUs, or the CPU's cores after
+    :func:`brdffit.use_cpu_cores`) the walkers are sharded over them and the
+    data replicated: each device evaluates its share of the walkers, no
+    communication between them.  A walker count that does not divide evenly
+    is padded with copies of the last walker.
+    """
+    log_prob = _batched(target)
+    mesh = devices.mesh("walker")
+    if mesh is None:
+        return lambda theta: np.asarray(log_prob(jnp.asarray(theta), args))
+    rows = NamedSharding(mesh, PartitionSpec("walker"))
+    replicated = jax.device_put(args, NamedSharding(mesh, PartitionSpec()))
+    count = mesh.size
+
+    def sharded(theta):
+        theta = np.asarray(theta, np.float64)
+        pad = -len(theta) % count
+        if pad:
+            theta = np.concatenate([theta, np.repeat(theta[-1:], pad, axis=0)])
+        return np.asarray(log_prob(jax.device_put(theta, rows), replicated))[: len(theta) - pad]
+
+    return sharded
+
+
 def _arguments(measurements: Measurements, likelihood: str, nuisance: bool, mask) -> tuple:
     loss = "log" if likelihood == "lognormal" else ("chi2" if not nuisance else "absolute")
     data = prepare(measurements, loss, mask)
@@ -126,7 +155,8 @@ def split_rhat(chain: np.ndarray, groups: int = 4) -> np.ndarray:
     if half < 2:
         return np.full(dimension, np.inf)
     pieces = []
-    for members in np.array_split(np.arange(walkers), groups):
+    size = walkers // groups  # equal groups (R̂ pools equal-length chains): a remainder of walkers sits out
+    for members in np.arange(groups * size).reshape(groups, size):
         for part in (chain[:half, members], chain[half:2 * half, members]):
             pieces.append(part.reshape(-1, dimension))
     stacked = np.stack(pieces)  # (2G, n, P)
@@ -361,7 +391,7 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
     if walkers < 2 * dimension:
         raise ValueError(f"emcee needs at least {2 * dimension} walkers for {dimension} parameters (got {walkers})")
 
-    log_prob = _batched(target)
+    log_prob = walker_log_probability(target, args)
     rng = np.random.default_rng(seed)
     centre = np.array([fit.values[n] for n in names[: layout.n_free]]
                       + ([math.log(max(math.sqrt(fit.statistics["reduced_chi2"]), 1e-12))] if nuisance else []))
@@ -369,7 +399,7 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
                       + ([0.01] if nuisance else []))
     start = centre + 0.1 * spread * rng.standard_normal((walkers, dimension))
     for _ in range(200):  # every walker inside the prior support
-        bad = ~np.isfinite(np.asarray(log_prob(jnp.asarray(start), args)))
+        bad = ~np.isfinite(log_prob(start))
         if not bad.any():
             break
         start[bad] = centre + np.abs(0.1 * spread * rng.standard_normal((int(bad.sum()), dimension))) * \
@@ -377,12 +407,9 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
     else:
         raise ValueError("could not place the walkers inside the prior support around the LM optimum")
 
-    def vectorised(theta):
-        return np.asarray(log_prob(jnp.asarray(theta), args))
-
     import emcee  # here, not at the top: it pulls in scipy.stats (~0.3 s) that `brdffit fit` does not need
 
-    sampler = emcee.EnsembleSampler(walkers, dimension, vectorised, vectorize=True)
+    sampler = emcee.EnsembleSampler(walkers, dimension, log_prob, vectorize=True)
     sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
     sampler.run_mcmc(start, steps, progress=progress)
     chain = sampler.get_chain()

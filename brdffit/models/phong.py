@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 from ..geometry import dot, half_vector, reflect
 from ._safe import positive_power
 
-_NORMAL = jnp.array([0.0, 0.0, 1.0])
+_NORMAL = np.array([0.0, 0.0, 1.0])  # numpy: importing brdffit must not start JAX's backends
 
 
 def phong_lobe(wi, wo, n):
@@ -18,7 +19,7 @@ def phong_lobe(wi, wo, n):
     plausible").  Phong 1975, "Illumination for computer generated pictures".
     R·V = 2(N·L)(N·V) − L·V is symmetric in L and V, so the lobe is reciprocal.
     """
-    mirror = reflect(wi, _NORMAL.astype(wi.dtype))
+    mirror = reflect(wi, jnp.asarray(_NORMAL, wi.dtype))
     return (n + 2.0) / (2.0 * jnp.pi) * positive_power(dot(mirror, wo), n)
 
 

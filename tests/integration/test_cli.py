@@ -165,3 +165,21 @@ def test_examples_run(tmp_path):
         result = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True,
                                 timeout=300)
         assert result.returncode == 0, (script.name, result.stderr[-2000:])
+
+
+def test_a_bad_cpu_device_count_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("BRDFFIT_CPU_DEVICES", "two")
+    with pytest.raises(SystemExit) as stop:
+        main(["models"])
+    assert stop.value.code == 2
+    assert "BRDFFIT_CPU_DEVICES='two'" in _one_line_error(capsys.readouterr().err)
+
+
+def test_the_cli_splits_the_cpu_into_one_device_per_core(tmp_path):
+    """In a fresh process (the split must precede JAX's start): BRDFFIT_CPU_DEVICES=3 gives 3 CPU devices."""
+    script = ("import jax, sys\nfrom brdffit.cli import main\nmain(['models'])\n"
+              "print('devices', len(jax.devices('cpu')), file=sys.stderr)")
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"} | {"BRDFFIT_CPU_DEVICES": "3"}
+    run_ = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
+    assert run_.returncode == 0, run_.stderr[-2000:]
+    assert "devices 3" in run_.stderr

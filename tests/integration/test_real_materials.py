@@ -11,6 +11,7 @@ import pytest
 import brdffit
 from brdffit.cli import main
 from brdffit.datasets import merl, nbrdf
+from brdffit.models import get as get_model
 
 ROOT = Path(__file__).parents[2]
 EXAMPLES = ROOT / "examples" / "data"
@@ -125,3 +126,57 @@ def test_comparison_fast_subset(tmp_path):
         assert np.isclose(row["brdffit_error"], row["fit_cost"], rtol=1e-6), row
     assert (tmp_path / "comparison.csv").exists() and (tmp_path / "comparison.md").exists()
     assert (tmp_path / "ratios.png").stat().st_size > 5_000
+
+
+def test_comparison_ranks_each_table_against_its_papers_cook_torrance():
+    """The summary's consistency check: Blinn–Phong n enters as its Beckmann-equivalent σ = √(2/(n + 2)),
+    so a table that follows the Cook–Torrance ranks exactly scores ρ = 1, one that reverses them −1."""
+    compare = _comparison()
+    sigma = np.array([0.005, 0.02, 0.1, 0.3, 0.6])
+    rows = []
+    for k, s in enumerate(sigma):
+        n = 2.0 / s**2 - 2.0
+        rows.append({"material": f"m{k}", "table": "ngan_cooktorrance", "model": "cook_torrance", "ratio": 0.5,
+                     "brdffit_roughness": s, "published_roughness": s})
+        rows.append({"material": f"m{k}", "table": "ngan_blinnphong", "model": "blinn_phong", "ratio": 0.5,
+                     "brdffit_roughness": n, "published_roughness": 2.0 / sigma[::-1][k] ** 2 - 2.0})
+    summary = compare.summarise(rows, ["ngan_cooktorrance", "ngan_blinnphong"], 1.0,
+                                {"ngan_cooktorrance": 0.5, "ngan_blinnphong": 0.5})
+    check = summary["tables"]["ngan_blinnphong"]["spearman_vs_reference"]
+    assert check["reference"] == "ngan_cooktorrance"
+    assert check["fitted"] == pytest.approx(1.0) and check["published"] == pytest.approx(-1.0)
+    assert "spearman_vs_reference" not in summary["tables"]["ngan_cooktorrance"]
+    assert summary["tables"]["ngan_blinnphong"]["spearman_roughness"] == pytest.approx(-1.0)
+
+
+def test_comparison_blinn_phong_bound_keeps_the_exponent_stderr():
+    """On n ∈ [0, 1e6] fit_batch's logit reads n < 123 as "at the bound" and drops its stderr; the
+    comparison's n ∈ [1, 1e6] does not. Noise-free Blinn–Phong + diffuse data at n = 20."""
+    compare = _comparison()
+    wi, wo = compare.merl_design(12, 6, 6)
+    truth = {"kd_r": 0.3, "kd_g": 0.2, "kd_b": 0.1, "ks_r": 0.05, "ks_g": 0.04, "ks_b": 0.03, "n": 20.0}
+    model = get_model("blinn_phong", channels=3)
+    values = np.asarray(brdffit.evaluate(model, truth, *compare._angles(wi, wo))).reshape(1, len(wi), 3)
+    problems = brdffit.problems_from_arrays(wi, wo, values, loss="ngan")
+    result = brdffit.fit_batch(problems, "blinn_phong", bounds=compare.BOUNDS["blinn_phong"], grid=compare.GRID,
+                               roughness=compare.ROUGHNESS)
+    assert result["n"][0] == pytest.approx(20.0, rel=1e-4)
+    assert np.isfinite(result.error("n")[0]) and result.status[0] == 0
+
+
+def test_posterior_report_of_blue_acrylic_is_committed_and_converged():
+    """docs/real_materials/posterior_blue_acrylic/ is the output docs/real_materials.md quotes."""
+    import json
+
+    folder = ROOT / "docs" / "real_materials" / "posterior_blue_acrylic"
+    summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    assert summary["model"] == "cook_torrance" and summary["likelihood"] == "lognormal"
+    assert summary["diagnostics"]["converged"] and summary["warnings"] == []
+    assert max(summary["diagnostics"]["rhat"].values()) <= 1.01
+    sigma = summary["params"]["sigma"]
+    assert round(sigma["median"], 4) == 0.0692
+    assert (round(sigma["q2.5"], 4), round(sigma["q97.5"], 4)) == (0.0663, 0.0722)
+    for name in ("report.html", "corner.png", "trace.png", "predictive.png", "correlation.png", "blue_acrylic.csv"):
+        assert (folder / name).stat().st_size > 1_000, name
+    text = (ROOT / "docs" / "real_materials.md").read_text(encoding="utf-8")
+    assert "median 0.0692" in text and "[0.0663, 0.0722]" in text

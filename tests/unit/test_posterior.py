@@ -3,6 +3,10 @@
 import html.parser
 import json
 import math
+import os
+import subprocess
+import sys
+import textwrap
 
 import jax
 import jax.numpy as jnp
@@ -161,6 +165,51 @@ def test_split_rhat_detects_disagreeing_walkers(rng):
     bad = good.copy()
     bad[:, :8] += 1.0  # half of the walkers elsewhere
     assert split_rhat(bad)[0] > 1.1
+
+
+def test_split_rhat_with_walkers_that_do_not_divide_into_groups(rng):
+    good = rng.normal(size=(1000, 30, 2))  # 30 walkers, 4 groups of 7: two sit out
+    assert split_rhat(good) == pytest.approx(np.ones(2), abs=0.01)
+    bad = good.copy()
+    bad[:, :14] += 1.0
+    assert np.all(split_rhat(bad) > 1.1)
+
+
+SHARDED = textwrap.dedent("""
+    import sys
+    import jax, numpy as np
+    import brdffit, data_synth
+    count = brdffit.use_cpu_cores(int(sys.argv[2]))
+    assert len(jax.devices()) == count == int(sys.argv[2]), jax.devices()
+    design = data_synth.make_design("random", n=200, distribution="cosine", seed=3).limited(theta_max=85.0)
+    m = data_synth.synthesize("beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design,
+                              data_synth.Noise(relative=0.01), seed=4)
+    p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
+    np.save(sys.argv[1], p.chain)
+""")
+
+
+def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
+    """use_cpu_cores(2) shards the walkers (7 per device for emcee's half-ensembles of 7: padded); a subprocess,
+    since the split must come before JAX starts, with a timeout."""
+    script = tmp_path / "sharded.py"
+    script.write_text(SHARDED)
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    chains = {}
+    for count in (1, 2):
+        out = tmp_path / f"{count}.npy"
+        run = subprocess.run([sys.executable, str(script), str(out), str(count)], env=env, capture_output=True,
+                             text=True, timeout=240)
+        assert run.returncode == 0, run.stderr[-2000:]
+        chains[count] = np.load(out)
+    np.testing.assert_allclose(chains[2], chains[1], rtol=1e-12, atol=0)
+
+
+def test_use_cpu_cores_after_jax_started_changes_nothing():
+    jnp.zeros(1).block_until_ready()  # JAX's backends are up in the test process
+    assert brdffit.use_cpu_cores(7) == len(jax.devices("cpu"))
+    with pytest.raises(ValueError, match="≥ 1"):
+        brdffit.use_cpu_cores(0)
 
 
 def test_exports(sampled, tmp_path):
