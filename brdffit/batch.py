@@ -18,10 +18,12 @@ the same residuals as :func:`brdffit.fit`, but over a padded batch:
 4. **Blocks**: batches are streamed through in blocks of ``block_size``
    problems (one compiled shape, a progress bar), so memory is bounded.
 
-Batches shard over every device JAX sees: each chunk is split along its
-problem axis with a :class:`jax.sharding.NamedSharding` (one device: no
-change).  Multi-host runs are JAX's own: call ``jax.distributed.initialize()``
-in every process first (see the README, "Scale").
+Batches run on every device JAX sees: each block's chunks are dealt over
+the local devices, one asynchronous call per device (one device: no change;
+on a CPU, :func:`brdffit.use_cpu_cores` makes one device per core).
+Multi-host runs are JAX's own: call ``jax.distributed.initialize()`` in
+every process first; each chunk is then sharded over the global mesh with a
+:class:`jax.sharding.NamedSharding` (see the README, "Scale").
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from functools import partial
 from typing import Any, Mapping, Sequence
 
 import jax
+import jax.experimental.multihost_utils
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
@@ -364,6 +367,29 @@ def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps:
     return jax.lax.map(lambda chunk: jax.vmap(one)(*chunk), (u0, args))
 
 
+def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
+    """:func:`_solve_chunks` with the chunks dealt over every device: one call per device, in flight together.
+
+    JAX dispatches asynchronously, so each device works through its own
+    chunks at its own pace.  Sharding the vmapped ``while_loop`` instead would
+    make the devices meet, at every LM step, for an all-reduce of "is any
+    problem still running" (and ``shard_map`` trips lineax's structure
+    checks).  Outputs are numpy, in the order of ``u0``.
+    """
+    if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
+        mesh = jax.sharding.Mesh(np.array(jax.devices()), ("problem",))
+        sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
+        out = _solve_chunks(layout, jax.device_put(u0, sharding), tuple(jax.device_put(a, sharding) for a in args),
+                            rtol, atol, max_steps)
+        return tuple(np.asarray(jax.experimental.multihost_utils.process_allgather(a, tiled=True)) for a in out)
+    targets = jax.local_devices()
+    parts = np.array_split(np.arange(u0.shape[0]), len(targets))
+    pending = [_solve_chunks(layout, jax.device_put(u0[part], device),
+                             tuple(jax.device_put(a[part], device) for a in args), rtol, atol, max_steps)
+               for device, part in zip(targets, parts) if part.size]
+    return tuple(np.concatenate([np.asarray(out[k]) for out in pending]) for k in range(4))
+
+
 @partial(jax.jit, static_argnums=0)
 def _normal_matrices(layout: Layout, q, args):
     """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
@@ -376,35 +402,30 @@ def _normal_matrices(layout: Layout, q, args):
     return jax.vmap(one)(q, args)
 
 
-def _mesh_sharding():
-    devices = jax.devices()
-    if len(devices) == 1:
-        return None, 1
-    mesh = jax.sharding.Mesh(np.array(devices), ("problem",))
-    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem")), len(devices)
-
-
 def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, block: int, rtol, atol, max_steps,
          progress=None, whole=False):
-    """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs."""
-    sharding, n_devices = _mesh_sharding()
-    chunk = max(n_devices, int(math.ceil(chunk / n_devices)) * n_devices)
+    """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
+
+    With several devices, each block holds a multiple of the device count of chunks.
+    """
+    n_devices = len(jax.devices())  # every block: a multiple of the device count of chunks
+    hosts = jax.process_count() > 1  # then each chunk is split over the global mesh: its width too
+    if hosts:
+        chunk = max(n_devices, int(math.ceil(chunk / n_devices)) * n_devices)
     total = len(problems)
     block = max(chunk, int(math.ceil(block / chunk)) * chunk)
     out_u = np.empty_like(u0)
     out_status, out_steps, out_cost = np.empty(total, int), np.empty(total, int), np.empty(total)
     args_all = problems.as_args()
     for begin in range(0, total, block):
-        size, width = _bucket(min(block, total - begin), chunk, block, n_devices, whole=whole)
+        size, width = _bucket(min(block, total - begin), chunk, block, n_devices if hosts else 1, whole=whole)
+        n_chunks = int(math.ceil(size / width / n_devices)) * n_devices
+        size = n_chunks * width
         index = np.arange(begin, begin + size)
         index = np.where(index < total, index, begin)  # pad the last block with copies of its first problem
-        shaped = lambda a: jnp.asarray(a[index].reshape(size // width, width, *a.shape[1:]))  # noqa: E731
-        u_block, args_block = shaped(u0), tuple(shaped(a) for a in args_all)
-        if sharding is not None:
-            u_block = jax.device_put(u_block, sharding)
-            args_block = tuple(jax.device_put(a, sharding) for a in args_block)
-        u, status, steps, cost = (np.asarray(a).reshape(size, *np.shape(a)[2:]) for a in _solve_chunks(
-            layout, u_block, args_block, rtol, atol, max_steps))
+        shaped = lambda a: a[index].reshape(n_chunks, width, *a.shape[1:])  # noqa: E731
+        u, status, steps, cost = (a.reshape(size, *a.shape[2:]) for a in _solve_on_devices(
+            layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps))
         count = min(block, total - begin)
         done = slice(begin, begin + count)
         out_u[done], out_status[done], out_steps[done], out_cost[done] = u[:count], status[:count], steps[:count], \
