@@ -475,9 +475,13 @@ def _phased(layout: Layout, u0: np.ndarray, problems: Problems, *, first: int, m
 def _near_bounds(layout: Layout, u: np.ndarray) -> np.ndarray:
     """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper."""
     side = np.zeros((u.shape[0], len(layout.free)), int)
-    for k, (_, kind, _, _) in enumerate(layout.free):
+    for k, (_, kind, lower, upper) in enumerate(layout.free):
         if kind in ("logit", "log_logit"):
-            side[:, k] = np.where(u[:, k] < -BOUND_U, -1, np.where(u[:, k] > BOUND_U, 1, 0))
+            # p = lower + (upper − lower)·sigmoid(u) ≈ lower + (upper − lower)·eᵘ near the lower bound: over a
+            # wide range (an exponent n in [0, 10⁶]) u = −9 is still n = 123, so the threshold is set in p:
+            # p − lower < e⁻⁹ · min(upper − lower, 1)
+            low = -BOUND_U - (math.log(max(upper - lower, 1.0)) if kind == "logit" else 0.0)
+            side[:, k] = np.where(u[:, k] < low, -1, np.where(u[:, k] > BOUND_U, 1, 0))
         elif kind in ("log", "shifted_log"):
             side[:, k] = np.where(u[:, k] < -BOUND_U, -1, 0)
     return side

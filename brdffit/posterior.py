@@ -97,17 +97,22 @@ def _batched(target: Target):
     return jax.jit(jax.vmap(partial(_log_probability, target=target), in_axes=(0, None)))
 
 
+# On a CPU, XLA already spreads one walker batch's element-wise work over the cores: measured on the
+# 2-core machine, 16 walkers × 2,960 samples took 1.62 ms on one device and 1.98 ms sharded over two.
+SHARD_WALKERS_ON_CPU = False
+
+
 def walker_log_probability(target: Target, args):
     """emcee's vectorised log-probability: a numpy (W, D) array of walkers → (W,).
 
-    With several JAX devices (GPUs, or the CPU's cores after
-    :func:`brdffit.use_cpu_cores`) the walkers are sharded over them and the
-    data replicated: each device evaluates its share of the walkers, no
+    With several accelerators (GPUs) the walkers are sharded over them and
+    the data replicated: each device evaluates its share of the walkers, no
     communication between them.  A walker count that does not divide evenly
-    is padded with copies of the last walker.
+    is padded with copies of the last walker.  CPU devices are not used this
+    way (see ``SHARD_WALKERS_ON_CPU``).
     """
     log_prob = _batched(target)
-    mesh = devices.mesh("walker")
+    mesh = devices.mesh("walker") if SHARD_WALKERS_ON_CPU or jax.default_backend() != "cpu" else None
     if mesh is None:
         return lambda theta: np.asarray(log_prob(jnp.asarray(theta), args))
     rows = NamedSharding(mesh, PartitionSpec("walker"))
@@ -288,8 +293,10 @@ class Posterior:
             low68, high68 = self.interval(name, 0.68)
             low95, high95 = self.interval(name, 0.95)
             stderr = self.fit.stderr.get(name)
-            lm = f"{self.fit.values.get(name, math.nan):.5g} ± {stderr:.2g}" if stderr else \
-                f"{self.fit.values.get(name, math.nan):.5g}"
+            if name not in self.fit.values:  # ln_sigma: sampled here, not a parameter of the fit
+                lm = "—"
+            else:
+                lm = f"{self.fit.values[name]:.5g} ± {stderr:.2g}" if stderr else f"{self.fit.values[name]:.5g}"
             tau = d["autocorr_time"].get(name)
             ess = d["ess"].get(name)
             rhat = d["rhat"].get(name)
@@ -364,7 +371,8 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
     if likelihood not in LIKELIHOODS:
         raise ValueError(f"unknown likelihood {likelihood!r}; likelihoods: {', '.join(LIKELIHOODS)}")
     steps, thin = int(steps), int(thin)
-    burn = steps // 3 if burn is None else int(burn)
+    default_burn = burn is None
+    burn = steps // 3 if default_burn else int(burn)
     if steps < 2 or not 0 <= burn < steps or thin < 1:
         raise ValueError(f"need steps ≥ 2, 0 ≤ burn < steps and thin ≥ 1 (got steps={steps}, burn={burn}, "
                          f"thin={thin})")
@@ -413,7 +421,7 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
     sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
     sampler.run_mcmc(start, steps, progress=progress)
     chain = sampler.get_chain()
-    diagnostics = _diagnostics(sampler, chain, names, walkers, steps, burn, thin)
+    diagnostics = _diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
     derived = (f"w_{len(model.lobes) - 1}",) if weights_free else ()
     prior_text = {name: str(prior) for name, prior in chosen.items()}
     if nuisance:
@@ -424,7 +432,15 @@ def posterior(measurements: Measurements, model, *, fit: FitResult | None = None
                      diagnostics, derived, measurements.source, seed, dict(options or {}))
 
 
-def _diagnostics(sampler, chain, names, walkers, steps, burn, thin) -> dict[str, Any]:
+TAU_MARGIN = 1.5  # τ estimated from a short chain runs low: suggest 50 τ × 1.5 after burn-in
+
+
+def _diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn=False) -> dict[str, Any]:
+    """Acceptance, τ, ESS, split R̂ and the verdict; when not converged, the steps to ask for.
+
+    The suggestion keeps TAU_MARGIN · 50 τ after burn-in, and with the default
+    burn-in (a third of the chain, growing with ``steps``) counts that third too.
+    """
     kept = chain[burn:]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -438,7 +454,12 @@ def _diagnostics(sampler, chain, names, walkers, steps, burn, thin) -> dict[str,
     if converged:
         message = f"chain of {length} steps after burn-in = {length / tau_max:.0f} τ (≥ {TAU_FACTOR} τ), R̂ ≤ {RHAT_LIMIT}"
     else:
-        needed = int(math.ceil(TAU_FACTOR * tau_max + burn)) if math.isfinite(tau_max) else 2 * steps
+        if math.isfinite(tau_max):
+            after_burn = TAU_MARGIN * TAU_FACTOR * tau_max
+            needed = int(math.ceil(after_burn * 1.5 if default_burn else after_burn + burn))
+            needed = int(math.ceil(needed / 1000.0)) * 1000 if needed > 1000 else needed
+        else:
+            needed = 2 * steps
         reasons = []
         if not long_enough:
             reasons.append(f"the chain after burn-in is {length} steps = {length / tau_max:.1f} τ, "

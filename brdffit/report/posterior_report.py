@@ -58,6 +58,10 @@ def _lobe_of(model, name):
     return model.lobes[int(name.rsplit("_", 1)[1])].name if name[-1].isdigit() and "_" in name else None
 
 
+PLOTTED_SAMPLES = 20_000  # corner plot: a random subset of the kept samples
+PLOTTED_STEPS = 1_000  # trace plot: every k-th step, at most this many per walker
+
+
 def _png(figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=100)
@@ -76,6 +80,8 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
 
     figures = {}
     samples = post.samples[:, : len(post.names)]
+    if len(samples) > PLOTTED_SAMPLES:  # the contours are the same; the PNG stays small
+        samples = samples[np.random.default_rng(0).choice(len(samples), PLOTTED_SAMPLES, replace=False)]
     truths = [post.fit.values.get(n, np.nan) for n in post.names]
     fig = corner.corner(samples, labels=list(post.names), truths=truths, truth_color="C1",
                         quantiles=[0.16, 0.5, 0.84], show_titles=True, title_fmt=".4g")
@@ -85,8 +91,10 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
 
     fig, axes = plt.subplots(len(post.names), 1, figsize=(8, 1.6 * len(post.names) + 0.6), sharex=True,
                              squeeze=False)
+    every = max(1, len(post.chain) // PLOTTED_STEPS)
+    steps = np.arange(0, len(post.chain), every)
     for i, (axis, name) in enumerate(zip(axes[:, 0], post.names)):
-        axis.plot(post.chain[:, :, i], color="k", alpha=0.15, lw=0.5)
+        axis.plot(steps, post.chain[::every, :, i], color="k", alpha=0.15, lw=0.5)
         axis.axvline(post.burn, color="C3", lw=1)
         axis.set_ylabel(name)
     axes[-1, 0].set_xlabel("step (red: end of burn-in)")
@@ -175,7 +183,8 @@ def _html(post, measurements, figures, summary_text) -> str:
     for name in post.sample_names:
         s = summary[name]
         stderr = post.fit.stderr.get(name)
-        lm = f"{post.fit.values.get(name, float('nan')):.6g}" + (f" ± {stderr:.3g}" if stderr else "")
+        lm = "—" if name not in post.fit.values else (  # ln_sigma is not a parameter of the fit
+            f"{post.fit.values[name]:.6g}" + (f" ± {stderr:.3g}" if stderr else ""))
         rows.append([name, f"{s['median']:.6g}", f"{s['mean']:.6g}", f"{s['std']:.3g}",
                      f"[{s['q16']:.6g}, {s['q84']:.6g}]", f"[{s['q2.5']:.6g}, {s['q97.5']:.6g}]", lm,
                      f"{d['autocorr_time'].get(name, float('nan')):.1f}" if name in d["autocorr_time"] else "",

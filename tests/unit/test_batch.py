@@ -91,6 +91,17 @@ def test_a_metal_holds_kd_at_its_bound():
     assert result["sigma"][0] == pytest.approx(0.2, rel=0.05)
 
 
+def test_an_exponent_over_its_wide_range_is_not_at_a_bound():
+    """Blinn–Phong n in [0, 10⁶] through a logit: n = 40 sits at u ≈ −10, far from the bound in n itself."""
+    design = data_synth.make_design("random", n=150, distribution="cosine", seed=5).limited(theta_max=85.0)
+    data = [data_synth.synthesize("blinn_phong", {"kd": 0.2, "ks": 0.6, "n": n}, design,
+                                  data_synth.Noise(relative=0.01), seed=6 + k) for k, n in enumerate((40.0, 400.0))]
+    result = brdffit.fit_batch(data, "blinn_phong")
+    assert list(result.status) == [CONVERGED, CONVERGED]
+    assert np.all(np.isfinite(result.stderr[:, result.names.index("n")]))
+    np.testing.assert_allclose(result["n"], [40.0, 400.0], rtol=0.05)
+
+
 def test_rgb_batch():
     design = data_synth.make_design("random", n=150, distribution="cosine", seed=1).limited(theta_max=85.0)
     truth = {"kd_r": 0.3, "kd_g": 0.2, "kd_b": 0.1, "ks_r": 0.5, "ks_g": 0.6, "ks_b": 0.7, "alpha": 0.2}

@@ -179,6 +179,10 @@ SHARDED = textwrap.dedent("""
     import sys
     import jax, numpy as np
     import brdffit, data_synth
+    module = sys.modules["brdffit.posterior"]
+    module.SHARD_WALKERS_ON_CPU = True  # the multi-GPU path, on two CPU devices
+    made, original = [], module.walker_log_probability
+    module.walker_log_probability = lambda *a: made.append(original(*a)) or made[-1]
     count = brdffit.use_cpu_cores(int(sys.argv[2]))
     assert len(jax.devices()) == count == int(sys.argv[2]), jax.devices()
     design = data_synth.make_design("random", n=200, distribution="cosine", seed=3).limited(theta_max=85.0)
@@ -186,12 +190,13 @@ SHARDED = textwrap.dedent("""
                               data_synth.Noise(relative=0.01), seed=4)
     p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
     np.save(sys.argv[1], p.chain)
+    print(made[0].__name__)
 """)
 
 
 def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
-    """use_cpu_cores(2) shards the walkers (7 per device for emcee's half-ensembles of 7: padded); a subprocess,
-    since the split must come before JAX starts, with a timeout."""
+    """Walkers sharded over two devices (emcee's half-ensembles of 7: padded to 8) give the chain of one device;
+    a subprocess, since the CPU split must come before JAX starts, with a timeout."""
     script = tmp_path / "sharded.py"
     script.write_text(SHARDED)
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
@@ -201,6 +206,7 @@ def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
         run = subprocess.run([sys.executable, str(script), str(out), str(count)], env=env, capture_output=True,
                              text=True, timeout=240)
         assert run.returncode == 0, run.stderr[-2000:]
+        assert run.stdout.split()[-1] == ("sharded" if count == 2 else "<lambda>")
         chains[count] = np.load(out)
     np.testing.assert_allclose(chains[2], chains[1], rtol=1e-12, atol=0)
 
