@@ -62,9 +62,10 @@ GROUPS = {"ngan": [t for t in TABLES if t.startswith("ngan")], "low": [t for t i
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 GRID, ROUGHNESS = 10, (0.002, 1.0)  # fit_batch's start grid: 10 roughness values from 0.002 to 1
 SECOND_START = False  # also start every fit from σ = 0.01 and keep the better (not needed with ROUGHNESS)
-# Blinn–Phong's n has bounds [0, 1e6]. fit_batch maps that range through a logit, which reads every n < 123
-# (u < −9) as "at the lower bound" and gives it no stderr. On [1, 1e6] it takes the log-logit map instead:
-# the same fits (n ≥ 9 for every Ngan material), with a stderr.
+# Blinn–Phong's n is bounded to [1, 1e6] here (its model range is [0, 1e6]): fit_batch then maps it through
+# a log-logit, log-like over the whole range, rather than a logit that is log-like only near 0.  The fits
+# are the same (n ≥ 9 for every Ngan material).  (This first worked around fit_batch reading every n < 123
+# on the logit as at its bound; that is fixed in fit_batch's bound test.)
 BOUNDS = {"blinn_phong": {"n": (1.0, 1e6)}}
 
 

@@ -58,13 +58,16 @@ def _lobe_of(model, name):
     return model.lobes[int(name.rsplit("_", 1)[1])].name if name[-1].isdigit() and "_" in name else None
 
 
-PLOTTED_SAMPLES = 20_000  # corner plot: a random subset of the kept samples
-PLOTTED_STEPS = 1_000  # trace plot: every k-th step, at most this many per walker
+PLOTTED_SAMPLES = 10_000  # corner plot: a random subset of the kept samples
+PLOTTED_STEPS = 500  # trace plot: every k-th step, at most this many per walker
+
+
+MAX_PIXELS = 1400  # the longer side of a figure: a corner plot of 9 parameters would be 1,800 px at 100 dpi
 
 
 def _png(figure) -> bytes:
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=100)
+    figure.savefig(buffer, format="png", dpi=min(100.0, MAX_PIXELS / max(figure.get_size_inches())))
     return buffer.getvalue()
 
 
