@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from functools import partial
+from functools import lru_cache, partial
 from typing import Any, Mapping, Sequence
 
 import jax
@@ -43,7 +43,7 @@ import optimistix as optx
 from . import init as initial
 from ._numerics import float64
 from .data import Measurements
-from .fit import Layout, _bounds_for, _check_names, residual_function
+from .fit import Layout, _bounds_for, _check_names, residual_function, residuals_at
 from .geometry import directions_from_degrees
 from .models import Model, get
 from .params import to_unbounded, transform_for
@@ -302,9 +302,9 @@ def _score_grid(model: Model, logarithmic: bool, shapes, wi, wo, y, factor, offs
 def _starts(model, layout: Layout, problems: Problems, fix, limits, count, roughness=(0.02, 1.0)):
     """(best, second) start values (B, P) in model parameter order, by scoring a roughness grid."""
     grid = _shape_grid(model, fix, count, roughness)
-    shapes = {name: jnp.asarray([g[name] for g in grid]) for name in model.param_names}
-    kd, ks, costs = (np.asarray(a) for a in _score_grid(
-        model, problems.logarithmic, shapes, *(jnp.asarray(a) for a in problems.as_args())))
+    shapes = {name: np.asarray([g[name] for g in grid], float) for name in model.param_names}
+    kd, ks, costs = _over_devices(partial(_score_grid, model, problems.logarithmic), *problems.as_args(),
+                                  shared=(shapes,))
     order = np.argsort(costs, axis=1)
     picks = []
     channel_suffix = [""] if model.channels == 1 else ["_r", "_g", "_b"]
@@ -353,10 +353,36 @@ def _fast_unbounded(kind, p, lower, upper, margin=1e-9):
 
 # -- solving ----------------------------------------------------------------------
 
+def _held(params: dict, layout: Layout, hold, held) -> dict:
+    """``params`` with free parameter k replaced by ``held[k]`` where ``hold[k]`` (per problem, traceable).
+
+    A held coordinate's column of J is then zero and LM's damped step leaves
+    it alone: one compiled solver serves every pattern of parameters held at
+    their bounds (a new Layout per pattern would compile one each).
+    """
+    params = dict(params)
+    for k, (name, *_) in enumerate(layout.free):
+        params[name] = jnp.where(hold[k], held[k], params[name])
+    return params
+
+
+def _held_residuals(u, args, layout: Layout):
+    *data, hold, held = args
+    return residuals_at(_held(layout.params(u), layout, hold, held), tuple(data), layout)
+
+
+@lru_cache(maxsize=256)
+def _held_residual_function(layout: Layout):
+    return partial(_held_residuals, layout=layout)
+
+
 @partial(jax.jit, static_argnums=(0, 3, 4, 5))
 def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
-    """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one."""
-    residuals = residual_function(layout)
+    """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
+
+    ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see :func:`_held`).
+    """
+    residuals = _held_residual_function(layout)
     solver = levenberg_marquardt(rtol, atol)
 
     def one(u, problem):
@@ -382,12 +408,27 @@ def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: f
         out = _solve_chunks(layout, jax.device_put(u0, sharding), tuple(jax.device_put(a, sharding) for a in args),
                             rtol, atol, max_steps)
         return tuple(np.asarray(jax.experimental.multihost_utils.process_allgather(a, tiled=True)) for a in out)
+    return _over_devices(lambda u, a: _solve_chunks(layout, u, a, rtol, atol, max_steps), u0, args)
+
+
+def _over_devices(function, *batched, shared=()):
+    """``function(*shared, *batched)`` with the leading axis of ``batched`` dealt over the local devices.
+
+    One asynchronous call per device, on its share of the rows (``shared``
+    goes to every device whole); the outputs (a tuple of arrays, or one
+    array) come back as numpy, concatenated in row order.
+    """
     targets = jax.local_devices()
-    parts = np.array_split(np.arange(u0.shape[0]), len(targets))
-    pending = [_solve_chunks(layout, jax.device_put(u0[part], device),
-                             tuple(jax.device_put(a[part], device) for a in args), rtol, atol, max_steps)
-               for device, part in zip(targets, parts) if part.size]
-    return tuple(np.concatenate([np.asarray(out[k]) for out in pending]) for k in range(4))
+    rows = jax.tree_util.tree_leaves(batched)[0].shape[0]
+    pending = []
+    for device, part in zip(targets, np.array_split(np.arange(rows), len(targets))):
+        if part.size:
+            put = lambda tree: jax.tree_util.tree_map(lambda a: jax.device_put(a, device), tree)  # noqa: E731
+            pending.append(function(*put(shared), *put(jax.tree_util.tree_map(lambda a: np.asarray(a)[part],
+                                                                              batched))))
+    if not isinstance(pending[0], tuple):
+        return np.concatenate([np.asarray(out) for out in pending])
+    return tuple(np.concatenate([np.asarray(out[k]) for out in pending]) for k in range(len(pending[0])))
 
 
 @partial(jax.jit, static_argnums=0)
@@ -402,10 +443,15 @@ def _normal_matrices(layout: Layout, q, args):
     return jax.vmap(one)(q, args)
 
 
+def _no_holds(layout: Layout, count: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((count, len(layout.free)), bool), np.zeros((count, len(layout.free)))
+
+
 def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, block: int, rtol, atol, max_steps,
-         progress=None, whole=False):
+         progress=None, whole=False, holds=None):
     """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
 
+    ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see :func:`_held`).
     With several devices, each block holds a multiple of the device count of chunks.
     """
     n_devices = len(jax.devices())  # every block: a multiple of the device count of chunks
@@ -416,7 +462,7 @@ def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, bloc
     block = max(chunk, int(math.ceil(block / chunk)) * chunk)
     out_u = np.empty_like(u0)
     out_status, out_steps, out_cost = np.empty(total, int), np.empty(total, int), np.empty(total)
-    args_all = problems.as_args()
+    args_all = problems.as_args() + (holds if holds is not None else _no_holds(layout, total))
     for begin in range(0, total, block):
         size, width = _bucket(min(block, total - begin), chunk, block, n_devices if hosts else 1, whole=whole)
         n_chunks = int(math.ceil(size / width / n_devices)) * n_devices
@@ -452,7 +498,7 @@ def _bucket(count: int, chunk: int, block: int, multiple: int = 1, whole: bool =
 
 
 def _phased(layout: Layout, u0: np.ndarray, problems: Problems, *, first: int, max_steps: int, progress=None,
-            **kwargs):
+            holds=None, **kwargs):
     """Every problem gets ``first`` steps; only those still running continue, compacted, to ``max_steps``.
 
     A vmapped ``while_loop`` runs as long as its slowest member, and a
@@ -460,13 +506,16 @@ def _phased(layout: Layout, u0: np.ndarray, problems: Problems, *, first: int, m
     one slow problem in a chunk would hold all the others.
     """
     first = min(first, max_steps)
-    u, result, steps, cost = _run(layout, u0, problems, max_steps=first, progress=progress, whole=True, **kwargs)
+    holds = holds if holds is not None else _no_holds(layout, len(problems))
+    u, result, steps, cost = _run(layout, u0, problems, max_steps=first, progress=progress, whole=True, holds=holds,
+                                  **kwargs)
     running = np.flatnonzero(result != 0)
     if running.size and max_steps > first:
         # narrower chunks for the few that continue: each chunk runs as long as its slowest member
         kwargs = dict(kwargs, chunk=min(kwargs["chunk"], CONTINUATION_CHUNK))
         u_more, result_more, steps_more, cost_more = _run(layout, u[running], problems.take(running),
-                                                          max_steps=max_steps - first, **kwargs)
+                                                          max_steps=max_steps - first,
+                                                          holds=tuple(h[running] for h in holds), **kwargs)
         u[running], result[running], cost[running] = u_more, result_more, cost_more
         steps[running] += steps_more
     return u, result, steps, cost
@@ -552,11 +601,11 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
 
     # stragglers: a bound held where a coordinate ran off to it, else another start and more steps,
     # then a bound held again for those the retry drove to one
-    pinned_layouts: dict = {}
+    held_mask = np.zeros((len(problems), len(layout.free)), bool)
     sides = _near_bounds(layout, u)
     values = _values_in_model_order(layout, u)
     hold = partial(_hold_bounds, layout, model, solve, problems, values, cost, status, steps, has_data,
-                   retry_steps=int(retry_steps), pinned_layouts=pinned_layouts)
+                   retry_steps=int(retry_steps), held_mask=held_mask)
     hold(sides)
     retry = np.flatnonzero((status == NOT_CONVERGED) & has_data)
     retried = len(retry)
@@ -573,7 +622,7 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
         hold(sides)
     status = np.where(has_data, status, NO_DATA)
 
-    stderr = _standard_errors(layout, model, values, problems, cost, status, pinned_layouts, sides)
+    stderr = _standard_errors(layout, model, values, problems, cost, status, held_mask, sides)
     dof = problems.n_values - layout.n_free
     seconds = time.perf_counter() - started
     statistics = {
@@ -588,31 +637,33 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
 
 
 def _hold_bounds(layout: Layout, model: Model, solve, problems: Problems, values, cost, status, steps, has_data,
-                 sides, retry_steps: int, pinned_layouts: dict) -> None:
-    """Re-solve non-converged problems whose coordinate ran off to a bound with it held there (in place)."""
+                 sides, retry_steps: int, held_mask: np.ndarray) -> None:
+    """Re-solve non-converged problems whose coordinate ran off to a bound with it held there (in place).
+
+    Every pattern of held parameters goes through the same compiled solver
+    (:func:`_held`); ``held_mask`` (B, n_free) records what each AT_BOUND problem holds.
+    """
     stuck = np.flatnonzero((status == NOT_CONVERGED) & has_data & np.any(sides != 0, axis=1))
-    patterns: dict[tuple, list[int]] = {}
-    for b in stuck:
-        patterns.setdefault(tuple(sides[b]), []).append(b)
-    for pattern, members in patterns.items():
-        members = np.asarray(members)
-        held = {name: (lower if side < 0 else upper) for (name, _, lower, upper), side in zip(layout.free, pattern)
-                if side}
-        pinned = Layout(model, tuple(e for e in layout.free if e[0] not in held),
-                        tuple(sorted({**dict(layout.fixed), **held}.items())), layout.weights_free,
-                        layout.logarithmic)
-        start = values[members].copy()
-        for name, value in held.items():
-            start[:, model.param_names.index(name)] = value
-        u_p, result_p, steps_p, cost_p = solve(pinned, _unbounded(pinned, start), problems.take(members),
-                                               max_steps=int(retry_steps))
-        ok = (result_p == 0) & (cost_p <= cost[members] * (1 + 1e-9) + 1e-300)
-        values[members[ok]] = _values_in_model_order(pinned, u_p[ok])
-        cost[members[ok]] = cost_p[ok]
-        status[members[ok]] = AT_BOUND
-        steps[members] += steps_p
-        previous = pinned_layouts.get(pattern, (pinned, np.zeros(0, int)))[1]
-        pinned_layouts[pattern] = (pinned, np.union1d(previous, members[ok]))
+    if not stuck.size:
+        return
+    hold = sides[stuck] != 0
+    bound = np.array([[lower if side < 0 else upper for (_, _, lower, upper), side in zip(layout.free, row)]
+                      for row in sides[stuck]]).reshape(hold.shape)
+    held = np.where(hold, bound, 0.0)
+    start = values[stuck].copy()
+    columns = [model.param_names.index(name) for name, *_ in layout.free]
+    start[:, columns] = np.where(hold, held, start[:, columns])
+    u_p, result_p, steps_p, cost_p = solve(layout, _unbounded(layout, start), problems.take(stuck),
+                                           max_steps=int(retry_steps), holds=(hold, held))
+    ok = (result_p == 0) & (cost_p <= cost[stuck] * (1 + 1e-9) + 1e-300)
+    solved = _values_in_model_order(layout, u_p[ok])
+    solved[:, columns] = np.where(hold[ok], held[ok], solved[:, columns])
+    members = stuck[ok]
+    values[members] = solved
+    cost[members] = cost_p[ok]
+    status[members] = AT_BOUND
+    steps[stuck] += steps_p
+    held_mask[members] = hold[ok]
 
 
 def _values_in_model_order(layout: Layout, u: np.ndarray) -> np.ndarray:
@@ -625,42 +676,47 @@ def _batched_params(layout: Layout, u):
     return jax.vmap(layout.params)(u)
 
 
-def _standard_errors(layout, model, values, problems, cost, status, pinned_layouts, sides):
-    """(B, P) standard errors from JᵀJ in natural coordinates, scaled by χ²/dof unless the loss is chi2."""
+def _standard_errors(layout, model, values, problems, cost, status, held_mask, sides):
+    """(B, P) standard errors from JᵀJ in natural coordinates, scaled by χ²/dof unless the loss is chi2.
+
+    A parameter held at its bound (``held_mask``) has no standard error; the
+    others' come from JᵀJ without its row and column (here: replaced by
+    the identity), that is, conditional on the held value, as a fit with it fixed.
+    """
     names = model.param_names
     stderr = np.full(values.shape, np.nan)
-    held = np.zeros(len(values), bool)
-    for _, members in pinned_layouts.values():
-        held[members] = True
-    groups = [(layout, np.flatnonzero(np.isin(status, (CONVERGED, RETRIED, NOT_CONVERGED)) & ~held))]
-    groups += list(pinned_layouts.values())
-    for group_layout, members in groups:
-        if not members.size or not group_layout.free:
-            continue
-        jtj = _batched_normal_matrix(group_layout, values[members], problems.take(members))
-        eigenvalues, eigenvectors = np.linalg.eigh(jtj)
-        top = np.max(np.abs(eigenvalues), axis=1, keepdims=True)
-        ok = eigenvalues > top * 1e-12
-        inverse = np.where(ok, 1.0 / np.where(ok, eigenvalues, 1.0), 0.0)
-        covariance = np.einsum("bik,bk,bjk->bij", eigenvectors, inverse, eigenvectors)
-        undetermined = np.any((np.abs(eigenvectors) > 1e-8) & ~ok[:, None, :], axis=2)
-        dof = np.maximum(problems.n_values[members] - layout.n_free, 1)
-        scale = cost[members] / dof if problems.loss != "chi2" else np.ones(len(members))
-        variance = np.diagonal(covariance, axis1=1, axis2=2) * scale[:, None]
-        variance = np.where(undetermined, np.nan, variance)
-        coordinates = [name for name, *_ in group_layout.free]
-        for k, name in enumerate(coordinates):
-            stderr[members, names.index(name)] = np.sqrt(np.clip(variance[:, k], 0.0, None))
-        if group_layout.weights_free:
-            k0 = len(coordinates)
-            for k in range(group_layout.n_lobes - 1):
-                stderr[members, names.index(f"w_{k}")] = np.sqrt(np.clip(variance[:, k0 + k], 0.0, None))
-            block = covariance[:, k0:, k0:] * scale[:, None, None]
-            last = np.sqrt(np.clip(np.sum(block, axis=(1, 2)), 0.0, None))
-            stderr[members, names.index(f"w_{group_layout.n_lobes - 1}")] = last
+    members = np.flatnonzero(np.isin(status, (CONVERGED, RETRIED, NOT_CONVERGED, AT_BOUND)))
+    if not members.size or not layout.free:
+        return stderr
+    jtj = _batched_normal_matrix(layout, values[members], problems.take(members))
+    size = jtj.shape[1]
+    held = np.zeros((len(members), size), bool)
+    held[:, : len(layout.free)] = held_mask[members]
+    off = held[:, :, None] | held[:, None, :]
+    jtj = np.where(off, np.eye(size)[None], jtj)
+    eigenvalues, eigenvectors = np.linalg.eigh(jtj)
+    top = np.max(np.abs(eigenvalues), axis=1, keepdims=True)
+    ok = eigenvalues > top * 1e-12
+    inverse = np.where(ok, 1.0 / np.where(ok, eigenvalues, 1.0), 0.0)
+    covariance = np.einsum("bik,bk,bjk->bij", eigenvectors, inverse, eigenvectors)
+    undetermined = np.any((np.abs(eigenvectors) > 1e-8) & ~ok[:, None, :], axis=2) | held
+    dof = np.maximum(problems.n_values[members] - layout.n_free, 1)  # as brdffit.fit counts it
+    scale = cost[members] / dof if problems.loss != "chi2" else np.ones(len(members))
+    variance = np.diagonal(covariance, axis1=1, axis2=2) * scale[:, None]
+    variance = np.where(undetermined, np.nan, variance)
+    coordinates = [name for name, *_ in layout.free]
+    for k, name in enumerate(coordinates):
+        stderr[members, names.index(name)] = np.sqrt(np.clip(variance[:, k], 0.0, None))
+    if layout.weights_free:
+        k0 = len(coordinates)
+        for k in range(layout.n_lobes - 1):
+            stderr[members, names.index(f"w_{k}")] = np.sqrt(np.clip(variance[:, k0 + k], 0.0, None))
+        block = covariance[:, k0:, k0:] * scale[:, None, None]
+        last = np.sqrt(np.clip(np.sum(block, axis=(1, 2)), 0.0, None))
+        stderr[members, names.index(f"w_{layout.n_lobes - 1}")] = last
     # a coordinate that ran off to its bound has no standard error (as in brdffit.fit)
     for k, (name, *_) in enumerate(layout.free):
-        stderr[(sides[:, k] != 0) & ~held, names.index(name)] = np.nan
+        stderr[sides[:, k] != 0, names.index(name)] = np.nan
     return stderr
 
 
@@ -673,8 +729,8 @@ def _batched_normal_matrix(layout: Layout, values: np.ndarray, problems: Problem
     out = []
     for begin in range(0, len(problems), DEFAULT_BLOCK):
         part = problems.take(slice(begin, begin + DEFAULT_BLOCK))
-        out.append(np.asarray(_normal_matrices(layout, jnp.asarray(q[begin:begin + DEFAULT_BLOCK]),
-                                               tuple(jnp.asarray(a) for a in part.as_args()))))
+        out.append(_over_devices(partial(_normal_matrices, layout), q[begin:begin + DEFAULT_BLOCK],
+                                 tuple(part.as_args())))
     return np.concatenate(out)
 
 

@@ -130,8 +130,13 @@ def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacob
 
 
 def _residuals(u, args, layout: Layout):
+    return residuals_at(layout.params(u), args, layout)
+
+
+def residuals_at(params, args, layout: Layout):
+    """The residual vector at model parameter values ``params`` (jax-traceable; ``args`` as ``as_args()``)."""
     wi, wo, y, factor, offset, slope = args
-    prediction = layout.model.brdf_for_fitting(layout.params(u), wi, wo).reshape(y.shape)
+    prediction = layout.model.brdf_for_fitting(params, wi, wo).reshape(y.shape)
     return residual_vector(prediction, y, factor, offset, slope, layout.logarithmic)
 
 
