@@ -303,7 +303,17 @@ def main(argv=None) -> int:
                         help="merl: a MERL-like θh/θd/φd grid (default); spherical: bbm's θ/φ grid for ωi and ωo")
     parser.add_argument("--sizes", default=None,
                         help="grid sizes: nθi,nθo,nφo (spherical, default 8,32,20) or nθh,nθd,nφd (merl, 32,16,16)")
+    parser.add_argument("--devices", type=int, default=None,
+                        help="JAX CPU devices for fit_batch, as the CLI sets them (default: one per core)")
+    parser.add_argument("--cache", action="store_true",
+                        help="use the CLI's persistent compilation cache ($BRDFFIT_CACHE_DIR or ~/.cache/brdffit/jax): "
+                             "a second run then skips most compilation")
     args = parser.parse_args(argv)
+    print(f"{brdffit.use_cpu_cores(args.devices)} JAX CPU device(s)")
+    if args.cache:
+        from brdffit.cli import _enable_compilation_cache
+
+        _enable_compilation_cache()
     tables = GROUPS.get(args.tables) or [t.strip() for t in args.tables.split(",")]
     unknown = [t for t in tables if t not in TABLES]
     if unknown:
