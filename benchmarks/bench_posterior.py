@@ -20,7 +20,6 @@ import time
 
 import emcee
 import jax
-import jax.numpy as jnp
 import numpy as np
 from scipy.special import erfc
 

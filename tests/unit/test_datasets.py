@@ -2,7 +2,6 @@
 
 import json
 import struct
-import zipfile
 from pathlib import Path
 
 import numpy as np
