@@ -7,6 +7,10 @@ has a binomial sd of sqrt(p(1 − p)/N).
 
 - Slow (N = 400, 8 walkers × 2,000 steps each): 68 % ± 6 % and 95 % ± 4 %,
   as the issue asks (2.6 and 3.7 sd at N = 400).
+- Slow, every parameter sampled (kd, ks and σ; N = 200, 16 walkers × 2,000
+  steps, seeds 7000–7199): 68 % ± 6 % and 95 % ± 4 %.  Measured: 68.0 % and
+  95.0 % (LM ±1 stderr on the same datasets: 67.5 %), 542 s.  An earlier
+  run with 8 walkers over 120 datasets had given 60 %.
 - Fast (N = 30, 4 walkers × 800 steps): within 3 sd of 68 % and of 95 %.
 
 Measured, and worth knowing: N = 200 from the same first seed gave 61 % for
@@ -49,5 +53,12 @@ def test_calibration_fast():
 @pytest.mark.slow
 def test_calibration_over_400_datasets():
     c68, c95 = _coverage(400, 2000, hold_albedos=True, walkers=8, steps=2000)
+    assert abs(c68 - 0.68) <= 0.06, c68
+    assert abs(c95 - 0.95) <= 0.04, c95
+
+
+@pytest.mark.slow
+def test_calibration_with_every_parameter_sampled():
+    c68, c95 = _coverage(200, 7000, hold_albedos=False, walkers=16, steps=2000)
     assert abs(c68 - 0.68) <= 0.06, c68
     assert abs(c95 - 0.95) <= 0.04, c95
