@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache, partial
 from typing import Any, Mapping, Sequence
 
@@ -40,7 +40,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from . import init as initial
+from . import devices, init as initial
 from ._numerics import float64
 from .data import Measurements
 from .fit import Layout, _bounds_for, _check_names, residual_function, residuals_at
@@ -403,7 +403,7 @@ def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: f
     checks).  Outputs are numpy, in the order of ``u0``.
     """
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
-        mesh = jax.sharding.Mesh(np.array(jax.devices()), ("problem",))
+        mesh = devices.mesh("problem")
         sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
         out = _solve_chunks(layout, jax.device_put(u0, sharding), tuple(jax.device_put(a, sharding) for a in args),
                             rtol, atol, max_steps)
@@ -434,7 +434,7 @@ def _over_devices(function, *batched, shared=()):
 @partial(jax.jit, static_argnums=0)
 def _normal_matrices(layout: Layout, q, args):
     """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
-    natural = Layout(layout.model, layout.free, layout.fixed, layout.weights_free, layout.logarithmic, natural=True)
+    natural = replace(layout, natural=True)
 
     def one(q_one, problem):
         jac = jax.jacfwd(residual_function(natural))(q_one, problem)
@@ -448,7 +448,7 @@ def _no_holds(layout: Layout, count: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, block: int, rtol, atol, max_steps,
-         progress=None, whole=False, holds=None):
+         holds, progress=None, whole=False):
     """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
 
     ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see :func:`_held`).
@@ -462,7 +462,7 @@ def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, bloc
     block = max(chunk, int(math.ceil(block / chunk)) * chunk)
     out_u = np.empty_like(u0)
     out_status, out_steps, out_cost = np.empty(total, int), np.empty(total, int), np.empty(total)
-    args_all = problems.as_args() + (holds if holds is not None else _no_holds(layout, total))
+    args_all = problems.as_args() + tuple(holds)
     for begin in range(0, total, block):
         size, width = _bucket(min(block, total - begin), chunk, block, n_devices if hosts else 1, whole=whole)
         n_chunks = int(math.ceil(size / width / n_devices)) * n_devices

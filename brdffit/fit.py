@@ -84,11 +84,12 @@ class Layout:
         return out
 
     def unbounded(self, values: Mapping[str, float]) -> np.ndarray:
-        u = [values[name] if self.natural else to_unbounded(kind, values[name], lower, upper)
-             for name, kind, lower, upper in self.free]
+        if self.natural:
+            return np.asarray(_natural_vector(self, values, xp=np), float)
+        u = [to_unbounded(kind, values[name], lower, upper) for name, kind, lower, upper in self.free]
         if self.weights_free:
             weights = np.array([max(values[f"w_{k}"], 1e-12) for k in range(self.n_lobes)])
-            u += list(weights[:-1]) if self.natural else list(np.log(weights[1:] / weights[0]))
+            u += list(np.log(weights[1:] / weights[0]))
         return np.asarray(u, float)
 
 
@@ -104,11 +105,12 @@ def _jacobian_and_prediction(layout: Layout, q, args):
     return jax.jacfwd(_residuals)(q, args, layout), prediction
 
 
-def _natural_vector(layout: Layout, params: Mapping) -> jax.Array:
-    """The natural coordinates (:attr:`Layout.natural`) of the parameter values (jax-traceable)."""
+def _natural_vector(layout: Layout, params: Mapping, xp=jnp):
+    """The natural coordinates (:attr:`Layout.natural`) of the parameter values: the free parameters, then
+    w_0 … w_{K−2} (jax-traceable; ``xp=np`` for floats)."""
     entries = [params[name] for name, *_ in layout.free]
     entries += [params[f"w_{k}"] for k in range(layout.n_lobes - 1)] if layout.weights_free else []
-    return jnp.stack(entries) if entries else jnp.zeros(0)
+    return xp.stack(entries) if entries else xp.zeros(0)
 
 
 @partial(jax.jit, static_argnums=(0, 1, 2, 3, 4))
@@ -485,14 +487,14 @@ def fit(measurements: Measurements, model: Model | str | Sequence[str], *, init:
     return result
 
 
-def _starts(measurements, model, data, theta_h, init, fix, limits, count, directions=None) -> list[dict[str, float]]:
+def _starts(measurements, model, data, theta_h, init, fix, limits, count, directions) -> list[dict[str, float]]:
     """Starting points: a roughness grid with linear amplitudes, the user's init, the fixed values.
 
-    ``directions``: (ωi, ωo) already on the device, if the caller has them.
+    ``directions``: (ωi, ωo), already on the device.
     """
     sigma = initial.beckmann_width(measurements, data.used, theta_h)
     shapes = initial.starting_shapes(model, sigma, count)
-    wi, wo = directions if directions is not None else (data.wi, data.wo)
+    wi, wo = directions
     starts = []
     for shape in shapes:
         shape = {k: fix.get(k, v) for k, v in shape.items()}
