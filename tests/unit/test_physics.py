@@ -1,9 +1,12 @@
 """Physical properties of every model: reciprocity, isotropic limits, energy."""
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import brdffit
+from brdffit import models
 from brdffit.models import LOBES
 from tests.conftest import ALL_MODELS, hemisphere_rule, random_hemisphere
 
@@ -136,3 +139,22 @@ def test_height_correlated_masking_keeps_more_energy():
     separable = brdffit.directional_albedo(brdffit.models.get("ggx"), **kwargs)
     correlated = brdffit.directional_albedo(brdffit.models.get("ggx", masking="correlated"), **kwargs)
     assert np.all(correlated > separable)
+
+
+def test_beckmann_lambda_against_scipy_erfc():
+    """Λ(a) = (exp(−a²)/(a√π) − erfc(a))/2 with its hand-written erfc, against scipy's, over a ∈ [1e-4, 8)."""
+    from scipy.special import erfc
+
+    sigma = 0.3
+    a = np.concatenate([np.logspace(-4, np.log10(7.99), 3000), [0.999999, 1.0, 1.000001]])
+    cos_theta = a * sigma / np.sqrt(1.0 + (a * sigma) ** 2)  # cot θ / σ = a
+    a = cos_theta / (sigma * np.sqrt(1.0 - cos_theta**2))  # the a that cos θ rounds to
+    expected = 0.5 * (np.exp(-a * a) / (a * np.sqrt(np.pi)) - erfc(a))
+    with jax.enable_x64(True):
+        got = np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma))
+        beyond = np.asarray(models.beckmann_lambda(jnp.asarray([0.9999, 1.0]), sigma))  # a > 8: Λ < 1e-30
+    # the two terms cancel (to Λ ≈ exp(−a²)/(4a³√π) for large a): the relative error grows as 2a² ε
+    relative = np.abs(got / expected - 1.0)
+    bound = 1e-15 * (5 + 2 * a**2)
+    assert np.all(relative <= bound), (a[np.argmax(relative / bound)], np.max(relative / bound))
+    np.testing.assert_array_equal(beyond, 0.0)
