@@ -30,7 +30,13 @@ For every MERL material with a published fit in the chosen tables:
    fitted and published roughness per model, and the wall time.  Each table
    is also ranked against its paper's Cook–Torrance table, by brdffit's and
    by the published roughness: how far the paper's own tables agree bounds
-   the agreement to expect.
+   the agreement to expect;
+5. context, not a target: the richer published models of Bagher 2012 (shifted
+   gamma, ``bagher_sgd.fit`` as bbm defines it) and Löw 2012 (ABC,
+   ``abc_merl_params.csv`` as dj_brdf defines it) are evaluated (numpy, no
+   fitting) on the same samples, with each loss the run used, next to
+   brdffit's best error per material over that loss's tables:
+   ``context.csv`` and ``context.md``, and one printed line per loss.
 
 Ward in brdffit is anisotropic (αx, αy): its roughness is reported as
 √(αx αy), with the ratio αx/αy in the CSV; the published Ward is isotropic.
@@ -67,6 +73,8 @@ SECOND_START = False  # also start every fit from σ = 0.01 and keep the better 
 # are the same (n ≥ 9 for every Ngan material).  (This first worked around fit_batch reading every n < 123
 # on the logit as at its bound; that is fixed in fit_batch's bound test.)
 BOUNDS = {"blinn_phong": {"n": (1.0, 1e6)}}
+# context: published fits of richer models, evaluated only (name -> (source, label))
+CONTEXT = {"sgd": ("bagher_sgd", "SGD (Bagher 2012)"), "abc": ("abc_merl_params", "ABC (Löw 2012)")}
 
 
 def spherical_design(n_theta_i=8, n_theta_o=32, n_phi_o=20, theta_max=80.0):
@@ -98,7 +106,7 @@ def merl_design(n_theta_h=32, n_theta_d=16, n_phi_d=16, theta_max=80.0):
     wo = 2.0 * np.sum(wi * h, axis=-1, keepdims=True) * h - wi
     phi_h = 2.0 * np.pi * np.mod(np.arange(len(th)) * GOLDEN, 1.0)
     c, s = np.cos(phi_h)[:, None], np.sin(phi_h)[:, None]
-    rotate = lambda w: np.concatenate([c * w[:, :1] - s * w[:, 1:2], s * w[:, :1] + c * w[:, 1:2], w[:, 2:]], 1)  # noqa
+    rotate = lambda w: np.concatenate([c * w[:, :1] - s * w[:, 1:2], s * w[:, :1] + c * w[:, 1:2], w[:, 2:]], 1)
     wi, wo = rotate(wi), rotate(wo)
     cos_max = math.cos(math.radians(theta_max))
     keep = (wi[:, 2] >= cos_max) & (wo[:, 2] >= cos_max) & (wi[:, 2] > 1e-9) & (wo[:, 2] > 1e-9)
@@ -154,6 +162,7 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
     rows, timing = [], {}
     started = time.perf_counter()
     cache: dict[str, np.ndarray] = {}
+    context_errors: dict[str, dict[str, np.ndarray]] = {}
     for table in tables:
         model, loss, _, label = TABLES[table]
         fits = published.read_table(table)[:n_materials]
@@ -170,7 +179,7 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
         else:
             second, take_second = first, np.zeros(len(first), bool)
         timing[table] = time.perf_counter() - t0
-        pick = lambda a, b: np.where(take_second.reshape((-1,) + (1,) * (a.ndim - 1)), b, a)  # noqa: E731
+        pick = lambda a, b, t=take_second: np.where(t.reshape((-1,) + (1,) * (a.ndim - 1)), b, a)
         result = brdffit.BatchResult(first.model, first.loss, first.names, pick(first.values, second.values),
                                      pick(first.stderr, second.stderr), pick(first.status, second.status),
                                      first.steps + second.steps, pick(first.chi2, second.chi2), first.dof,
@@ -179,6 +188,7 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
                                                                       *_angles(wi, wo))).reshape(len(wi), 3)
                                           for b in range(len(fits))]))
         theirs = metric(problems, np.stack([published.evaluate(f, wi, wo) for f in fits]))
+        context_errors[table] = context_errors_for(problems, [f.material for f in fits], wi, wo)
         rough, rough_err, anisotropy = fitted_roughness(model, result)
         for b, f in enumerate(fits):
             rows.append({
@@ -194,13 +204,18 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
             f"  brdffit ≤ published {np.mean(ratios <= 1.0) * 100:5.1f} %  second start won {take_second.sum()}")
     wall = time.perf_counter() - started
     summary = summarise(rows, tables, wall, timing)
+    context = context_rows(rows, context_errors)
+    summary["context"] = summarise_context(context)
+    for line in context_lines(summary["context"]):
+        say(line)
     if out is not None:
         write_outputs(rows, summary, tables, Path(out), design, len(wi))
+        write_context(context, summary["context"], Path(out), design, len(wi))
     return rows, summary
 
 
 def _angles(wi, wo):
-    deg = lambda w: (np.rad2deg(np.arccos(np.clip(w[:, 2], -1, 1))), np.rad2deg(np.arctan2(w[:, 1], w[:, 0])))  # noqa
+    deg = lambda w: (np.rad2deg(np.arccos(np.clip(w[:, 2], -1, 1))), np.rad2deg(np.arctan2(w[:, 1], w[:, 0])))
     (ti, pi), (to, po) = deg(wi), deg(wo)
     return ti, pi, to, po
 
@@ -252,9 +267,9 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
         writer.writeheader()
         writer.writerows(rows)
     lines = [f"# brdffit vs published fits ({n_samples} samples per material; design {design}, θ ≤ 80°)", "",
-             f"Pairs: {summary['pairs']}; median error ratio (brdffit / published) {summary['median_ratio']:.3f}; "
-             f"brdffit at least as good on {summary['share_at_least_as_good'] * 100:.1f} %; "
-             f"wall time {summary['wall_seconds']:.1f} s (fits {summary['fit_seconds']:.1f} s).", "",
+             (f"Pairs: {summary['pairs']}; median error ratio (brdffit / published) {summary['median_ratio']:.3f}; "
+              f"brdffit at least as good on {summary['share_at_least_as_good'] * 100:.1f} %; "
+              f"wall time {summary['wall_seconds']:.1f} s (fits {summary['fit_seconds']:.1f} s)."), "",
              "| table | n | median ratio | brdffit ≤ published | Spearman ρ (roughness) | fit time (s) |",
              "|---|---|---|---|---|---|"]
     for table, s in summary["tables"].items():
@@ -267,8 +282,8 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
                   "| table | reference | ρ, brdffit vs reference | ρ, published vs reference |", "|---|---|---|---|"]
         lines += [f"| {t} | {c['reference']} | {c['fitted']:.3f} | {c['published']:.3f} |"
                   for t, c in checks.items()]
-    lines += ["", "| material | table | brdffit error | published error | ratio | brdffit roughness ± stderr | "
-              "published roughness |", "|---|---|---|---|---|---|---|"]
+    lines += ["", ("| material | table | brdffit error | published error | ratio | brdffit roughness ± stderr | "
+                   "published roughness |"), "|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['material']} | {r['table']} | {r['brdffit_error']:.4g} | {r['published_error']:.4g} | "
                      f"{r['ratio']:.3f} | {r['brdffit_roughness']:.4g} ± {r['brdffit_roughness_stderr']:.2g} | "
@@ -292,6 +307,98 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
     fig.tight_layout()
     fig.savefig(out / "ratios.png", dpi=120)
     plt.close(fig)
+
+
+# -- context: the published SGD and ABC fits on the same samples ----------------------------------
+
+def published_context(name):
+    """{material: evaluator (wi, wo) -> (N, 3)} for a :data:`CONTEXT` model, as its source defines it."""
+    source = CONTEXT[name][0]
+    if source in published.CSV_TABLES:
+        return {m: (lambda wi, wo, row=row: published.evaluate_csv_row(source, row, wi, wo))
+                for m, row in published.csv_rows_by_material(source).items()}
+    return {m: (lambda wi, wo, fit=fit: published.evaluate(fit, wi, wo))
+            for m, fit in published.fits_by_material(source).items()}
+
+
+def context_errors_for(problems, materials, wi, wo):
+    """{context model: (B,) error} under ``problems``' metric (:func:`metric`); NaN where not tabulated."""
+    errors = {}
+    for name in CONTEXT:
+        models = published_context(name)
+        stack = np.stack([models[m](wi, wo) if m in models else np.zeros((len(wi), 3)) for m in materials])
+        errors[name] = np.where([m in models for m in materials], metric(problems, stack), np.nan)
+    return errors
+
+
+def context_rows(rows, context_errors):
+    """One row per (loss, material): brdffit's best error over that loss's tables, and the context errors."""
+    best: dict[tuple[str, str], dict] = {}
+    for table, errors in context_errors.items():
+        sel = [r for r in rows if r["table"] == table]
+        for b, r in enumerate(sel):
+            key = (r["loss"], r["material"])
+            if key not in best or r["brdffit_error"] < best[key]["brdffit_best_error"]:
+                best[key] = {"material": r["material"], "loss": r["loss"], "brdffit_best_table": table,
+                             "brdffit_best_error": r["brdffit_error"],
+                             **{f"{n}_error": float(errors[n][b]) for n in CONTEXT}}
+    out = list(best.values())
+    for r in out:
+        for n in CONTEXT:
+            r[f"ratio_brdffit_over_{n}"] = r["brdffit_best_error"] / r[f"{n}_error"]
+    return out
+
+
+def summarise_context(context):
+    """Per loss: n, median errors, and the share of materials where brdffit's best ≤ each context model."""
+    summary = {}
+    for loss in dict.fromkeys(r["loss"] for r in context):
+        sel = [r for r in context if r["loss"] == loss]
+        s = {"n": len(sel), "brdffit_median_error": float(np.median([r["brdffit_best_error"] for r in sel]))}
+        for n in CONTEXT:
+            ratio = np.array([r[f"ratio_brdffit_over_{n}"] for r in sel])
+            ok = np.isfinite(ratio)
+            s[n] = {"n": int(ok.sum()), "median_error": float(np.nanmedian([r[f"{n}_error"] for r in sel])),
+                    "median_ratio": float(np.median(ratio[ok])) if ok.any() else math.nan,
+                    "share_brdffit_at_least_as_good": float(np.mean(ratio[ok] <= 1.0)) if ok.any() else math.nan}
+        summary[loss] = s
+    return summary
+
+
+def context_lines(summary):
+    return [f"context ({loss}, {s['n']} materials): median error brdffit best {s['brdffit_median_error']:.4g}, "
+            + ", ".join(f"{CONTEXT[n][1]} {s[n]['median_error']:.4g} (brdffit ≤ it on "
+                        f"{s[n]['share_brdffit_at_least_as_good'] * 100:.0f} %)" for n in CONTEXT)
+            for loss, s in summary.items()]
+
+
+def write_context(context, summary, out: Path, design, n_samples):
+    out.mkdir(parents=True, exist_ok=True)
+    if not context:
+        return
+    with (out / "context.csv").open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(context[0]))
+        writer.writeheader()
+        writer.writerows(context)
+    sources = "; ".join(f"{label}: `{CONTEXT[n][0]}`" for n, (_, label) in CONTEXT.items())
+    lines = [f"# Context: published SGD and ABC fits ({n_samples} samples per material; design {design}, θ ≤ 80°)",
+             "", ("Different, richer models than brdffit's (context, not a target), evaluated as published "
+                  f"({sources}) on the same samples with the same metric; brdffit's error is its best over the "
+                  "run's tables with that loss."), "",
+             "| loss | n | brdffit best, median error | " + " | ".join(
+                 f"{CONTEXT[n][1]}: median error | brdffit ≤ it" for n in CONTEXT) + " |",
+             "|---|---|---|" + "---|---|" * len(CONTEXT)]
+    for loss, s in summary.items():
+        lines.append(f"| {loss} | {s['n']} | {s['brdffit_median_error']:.4g} | " + " | ".join(
+            f"{s[n]['median_error']:.4g} | {s[n]['share_brdffit_at_least_as_good'] * 100:.1f} %" for n in CONTEXT)
+            + " |")
+    lines += ["", "| material | loss | brdffit best (table) | brdffit error | " + " | ".join(
+        f"{CONTEXT[n][1]} error | brdffit / it" for n in CONTEXT) + " |", "|---|---|---|---|" + "---|---|" * len(CONTEXT)]
+    for r in context:
+        lines.append(f"| {r['material']} | {r['loss']} | {r['brdffit_best_table']} | {r['brdffit_best_error']:.4g} | "
+                     + " | ".join(f"{r[f'{n}_error']:.4g} | {r[f'ratio_brdffit_over_{n}']:.3f}" for n in CONTEXT)
+                     + " |")
+    (out / "context.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def main(argv=None) -> int:
@@ -320,7 +427,7 @@ def main(argv=None) -> int:
         parser.error(f"unknown table(s) {', '.join(unknown)}")
     sizes = args.sizes or ("8,32,20" if args.design == "spherical" else "32,16,16")
     design = (args.design, tuple(int(v) for v in sizes.split(",")))
-    rows, summary = run(tables, args.materials, design, Path(args.out))
+    _, summary = run(tables, args.materials, design, Path(args.out))
     print(f"\n{summary['pairs']} material × model pairs: median ratio {summary['median_ratio']:.3f}, brdffit ≤ "
           f"published on {summary['share_at_least_as_good'] * 100:.1f} %")
     for table, s in summary["tables"].items():
@@ -329,7 +436,7 @@ def main(argv=None) -> int:
                    f"published {check['published']:.3f}") if check else ""
         print(f"  {table:22s} Spearman ρ(roughness) = {s['spearman_roughness']:.3f}{against}")
     print(f"wall time {summary['wall_seconds']:.1f} s (fitting {summary['fit_seconds']:.1f} s); wrote {args.out}/"
-          "comparison.csv, comparison.md, ratios.png")
+          "comparison.csv, comparison.md, ratios.png, context.csv, context.md")
     return 0
 
 

@@ -10,7 +10,8 @@ Shipped in ``data/published_fits/`` (copied unchanged):
   These come from bsdfbenchmark/bbm ``fits/`` (``LICENSE.bbm``).
 * ``abc_merl_params.csv`` (Löw 2012 ABC) and ``sgd_merl_params.csv`` (Bagher
   2012, with per-channel fit error): tables from jdupuy/dj_brdf ``dj_brdf.h``
-  (public domain).
+  (public domain); :func:`read_csv_table`, :func:`csv_rows_by_material`,
+  :func:`evaluate_csv_row`.
 
 Each ``.fit`` line is ``name = Aggregate(Lambertian(albedo = [r, g, b]),
 Model(param = value | [r, g, b] | [[…], […]], …))``; :func:`read_table`
@@ -30,6 +31,46 @@ LowCookTorrance    D_B,unnormalised G_V F_Cook(η) / (π (N·L)(N·V)),         
                    ``cooktorrance.h``, ``low.h``, ``fresnel_cook.h``           f0 = ((η−1)/(η+1))² (approximate:
                                                                                Schlick ≠ Cook's Fresnel)
 =================  ==========================================================  ====================================
+
+Two more models have no brdffit counterpart; :func:`evaluate` computes them
+as bbm defines them, and :func:`evaluate_csv_row` the two CSV tables as
+dj_brdf does (the same formulas; directions in the local frame, N = +z):
+
+=================  ==========================================================  ====================================
+model              definition (1/sr; 0 below the horizon)                      tables, functions
+=================  ==========================================================  ====================================
+Bagher (SGD)       ρd/π + ρs F(ωi·H) D(θh) G1(θi) G1(θo) / (π (N·ωi)(N·ωo)),   ``bagher_sgd.fit`` (bbm ``bagher.h``,
+                   D = K e^(−x) / (π x^p cos⁴θh), x = α + tan²θh/α;            ``ndf/sgd.h``), ``sgd_merl_params.csv``
+                   G1(θ) = 1 + Λ(1 − exp(c (θ − θ0)^k)) for θ > θ0, else 1;    (dj_brdf ``sgd``); :func:`sgd_brdf`
+                   F(c) = f0 − f1 c + (1 − c)⁵ (1 − f0)
+LowMicrofacetFit   kd/π + A (1 + B(1 − N·H))^(−C) G_V F_Cook(η, ωi·H)          ``low_lowmicrofacet_E2.fit`` (bbm
+(ABC)              / (π (N·ωi)(N·ωo)), G_V as in Cook–Torrance                 ``low.h``), ``abc_merl_params.csv``
+                                                                               (dj_brdf ``abc``); :func:`abc_brdf`
+=================  ==========================================================  ====================================
+
+Parameters (every SGD one is RGB; the ``.fit`` name, then the CSV column):
+
+* SGD: ρd (Lambertian ``albedo``, ``rhoD_*``) and ρs (``albedo``, ``rhoS_*``)
+  unitless scales; α (``alpha``) and p (``p``) the distribution's width
+  (in tan²θh, unitless) and power; K (``K``, ``kap_*``) its fitted scale,
+  unitless, in place of a normalisation; f0, f1 (``eta[0]``, ``eta[1]``;
+  ``f0_*``, ``f1_*``) the Fresnel terms; Λ (``Lambda``, ``lambda_*``), c, k
+  (unitless) and θ0 (radians, may be negative) the fitted shadowing.
+  ``error_*``: dj_brdf's per-channel fit error, not a parameter.
+* ABC: kd (``kD_*``) the Lambertian albedo; A (RGB) the unnormalised height
+  of D (the lobe at normal incidence is A·F(η, 1)/π, in 1/sr), B (unitless)
+  and C (a power) scalars; η (``eta``, ``ior``) the index of Cook's
+  Fresnel, scalar (99.99 for four metals).
+
+The two SGD tables are the same fits except chrome (dj_brdf's row differs
+in α, p, K and blue c, k) and chrome-steel (red and green c, k); dj_brdf
+also caps c at 1e38.  Those c, k act only at θi or θo > 85° (first at
+85.9° on the test grid), so on θ ≤ 85° only chrome evaluates differently.  The ABC CSV is
+``low_lowmicrofacet_E2.fit`` with kd to 6 decimals instead of 4.  bbm does
+not clamp G1, dj_brdf clamps it to [0, 1]; no line leaves [0, 1] below 90°,
+so the two agree (``tests/unit/test_published_sgd_abc.py``).  The SGD
+Fresnel F goes below 0 at ωi·H → 1 where f1 > f0 (blue-fabric,
+white-fabric2, white-paint); the total BRDF stays ≥ 0 on the tested pairs.
 
 **NganBlinnPhong.**  bbm evaluates it as a mirror-direction Phong lobe, but
 the tabulated sharpness (e.g. 13,700 for blue-acrylic) only reproduces the
@@ -67,6 +108,8 @@ CONVERTIBLE = {
     "NganBlinnPhong": ("blinn_phong", "sharpness", "ngan"),
     "LowCookTorrance": ("cook_torrance", "roughness", None),  # E1 or E2: from the table's name
 }
+# models :func:`evaluate` computes: the convertible ones, and two that brdffit has no counterpart for
+EVALUABLE = (*CONVERTIBLE, "Bagher", "LowMicrofacetFit")
 SOURCES = {
     "ngan": "Ngan, Durand & Matusik 2005, 'Experimental Analysis of BRDF Models', EGSR; via bsdfbenchmark/bbm fits/",
     "low": "Löw, Kronander, Ynnerman & Unger 2012, 'BRDF models for accurate and efficient rendering of glossy "
@@ -288,11 +331,17 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
     """The published BRDF (..., 3) in 1/sr at unit-vector pairs, as bbm defines it (numpy).
 
     Lambertian albedo/π plus the lobe; 0 where N·ωi ≤ 0 or N·ωo ≤ 0.
-    ``blinn_phong``: ``"half"`` (default, (N·H)^n, see the module docstring)
+    Bagher (``bagher_sgd``) goes to :func:`sgd_brdf` and LowMicrofacetFit
+    (``low_lowmicrofacet_E2``) to :func:`abc_brdf`; every model in
+    :data:`EVALUABLE` is supported.  ``blinn_phong``: ``"half"`` (default, (N·H)^n, see the module docstring)
     or ``"mirror"`` (bbm's literal Phong alias, (R·V)^n).
     """
+    if fit.model == "Bagher":
+        return sgd_brdf(wi, wo, **sgd_parameters(fit))
+    if fit.model == "LowMicrofacetFit":
+        return abc_brdf(wi, wo, **abc_parameters(fit))
     if fit.model not in CONVERTIBLE:
-        raise ValueError(f"no evaluator for {fit.model}; supported: {', '.join(CONVERTIBLE)}")
+        raise ValueError(f"no evaluator for {fit.model}; supported: {', '.join(EVALUABLE)}")
     wi, wo = np.broadcast_arrays(np.asarray(wi, float), np.asarray(wo, float))
     cos_i, cos_o = wi[..., 2], wo[..., 2]
     valid = (cos_i > 0) & (cos_o > 0)
@@ -333,3 +382,162 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
         lobe = (n + 2.0) / (2.0 * np.pi) * cosine**n
     value = np.asarray(fit.diffuse) / np.pi + albedo * lobe[..., None]
     return np.where(valid[..., None], value, 0.0)
+
+
+# -- Bagher 2012 (shifted gamma) and Löw 2012 (ABC): models brdffit has no counterpart for -------
+
+def _pairs(wi, wo):
+    """Shared geometry: (valid, N·ωi, N·ωo, N·H, ωi·H, ωo·H); the cosines are 1 where not valid."""
+    wi, wo = np.broadcast_arrays(np.asarray(wi, float), np.asarray(wo, float))
+    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
+    ci, co = np.where(valid, wi[..., 2], 1.0), np.where(valid, wo[..., 2], 1.0)
+    h = wi + wo
+    h = h / np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    cos_h = np.clip(h[..., 2], 1e-12, 1.0)
+    cos_ih = np.where(valid, np.clip(np.sum(wi * h, axis=-1), 1e-12, 1.0), 1.0)
+    cos_oh = np.where(valid, np.clip(np.sum(wo * h, axis=-1), 1e-12, 1.0), 1.0)
+    return valid, ci, co, cos_h, cos_ih, cos_oh
+
+
+def sgd_ndf(cos_h, alpha, p, K) -> np.ndarray:
+    """Bagher's shifted gamma distribution (..., 3) in 1/sr, per channel (bbm ``include/ndf/sgd.h``)::
+
+        D(θh) = K · exp(−x) / (π x^p cos⁴θh),   x = α + tan²θh / α
+
+    ``K`` is the fitted scale that stands in for the normalisation
+    (dj_brdf ``sgd__ndf`` is the same expression).
+    """
+    c2 = np.asarray(cos_h, float)[..., None] ** 2
+    x = alpha + (1.0 - c2) / c2 / alpha
+    return K * np.exp(-x) / (np.pi * x**p * c2 * c2)
+
+
+def sgd_g1(theta, Lambda, c, k, theta0) -> np.ndarray:
+    """Bagher's fitted one-direction shadowing (..., 3) at polar angle ``theta`` (radians)::
+
+        G1(θ) = 1 + Λ (1 − exp(c (θ − θ0)^k))   for θ > θ0,   1 otherwise,
+
+    clamped to [0, 1] as in dj_brdf ``sgd__g1`` (bbm ``include/ndf/sgd.h``
+    does not clamp; over θ < 90° no line of either shipped table leaves
+    [0, 1], which ``tests/unit/test_published_sgd_abc.py`` checks, so the two
+    agree).  Overflow of exp (c up to 1e91 in ``bagher_sgd.fit``) gives 0.
+    """
+    x = np.maximum(np.asarray(theta, float)[..., None] - theta0, 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        g = 1.0 + Lambda * (1.0 - np.exp(c * x**k))
+    return np.where(np.isnan(g), 0.0, np.clip(g, 0.0, 1.0))
+
+
+def sgd_fresnel(cos_d, f0, f1) -> np.ndarray:
+    """Bagher's modified Schlick Fresnel (..., 3) at c = ωi·H (bbm ``bagher.h``, dj_brdf ``fresnel::sgd``)::
+
+        F(c) = f0 − f1 c + (1 − c)⁵ (1 − f0)
+
+    Not bounded to [0, 1]: where f1 > f0 it is negative at c → 1 (blue-fabric,
+    white-fabric2, white-paint in the shipped tables).
+    """
+    c = np.asarray(cos_d, float)[..., None]
+    return f0 - f1 * c + (1.0 - c) ** 5 * (1.0 - f0)
+
+
+def sgd_brdf(wi, wo, *, diffuse, specular, alpha, p, f0, f1, K, Lambda, c, k, theta0) -> np.ndarray:
+    """Bagher, Soler & Holzschuch 2012's shifted-gamma BRDF (..., 3) in 1/sr; 0 below the horizon.
+
+    ::
+
+        f = ρd/π + ρs · F(ωi·H) D(θh) G1(θi) G1(θo) / (π (N·ωi)(N·ωo))
+
+    with :func:`sgd_ndf`, :func:`sgd_g1`, :func:`sgd_fresnel`; every
+    parameter is an RGB triple.  This is bbm's ``Aggregate(Lambertian,
+    Bagher)`` (``include/bsdfmodel/bagher.h``: a microfacet model with the
+    SGD, uncorrelated G1·G1, Bagher's Fresnel and normalisation π, scaled by
+    ρs) and jdupuy/dj_brdf ``dj_brdf.h`` ``sgd::eval`` (identical but for
+    dj_brdf's clamp of G1, see :func:`sgd_g1`).
+    """
+    valid, ci, co, cos_h, cos_ih, cos_oh = _pairs(wi, wo)
+    shadow = sgd_g1(np.arccos(ci), Lambda, c, k, theta0) * sgd_g1(np.arccos(co), Lambda, c, k, theta0)
+    fresnel = sgd_fresnel(0.5 * (cos_ih + cos_oh), f0, f1)
+    lobe = specular * fresnel * sgd_ndf(cos_h, alpha, p, K) * shadow / (np.pi * (ci * co)[..., None])
+    return np.where(valid[..., None], np.asarray(diffuse) / np.pi + lobe, 0.0)
+
+
+def abc_brdf(wi, wo, *, diffuse, A, B, C, eta) -> np.ndarray:
+    """Löw et al. 2012's microfacet model with the ABC distribution (..., 3) in 1/sr; 0 below the horizon.
+
+    ::
+
+        f = kd/π + A (1 + B (1 − N·H))^(−C) · G_V · F_Cook(η, ωi·H) / (π (N·ωi)(N·ωo))
+        G_V = min(1, 2 (N·H)(N·ωi)/(ωi·H), 2 (N·H)(N·ωo)/(ωo·H))
+
+    ``A`` is RGB, ``B``, ``C`` and the index ``eta`` are scalars; A is not
+    normalised (D is not a true NDF).  The 1/π is the normalisation of
+    Löw's supplemental fits (bbm ``include/bsdfmodel/low.h``
+    ``LowMicrofacetFit`` = ``lowmicrofacet.h`` with ``microfacet_n::Cook``;
+    ``include/ndf/low.h``, ``include/maskingshadowing/vgroove.h``,
+    ``include/bbm/fresnel_cook.h``); jdupuy/dj_brdf ``dj_brdf.h``
+    ``abc::eval`` is the same formula (unpolarised Fresnel = :func:`cook_fresnel`).
+    """
+    valid, ci, co, cos_h, cos_ih, cos_oh = _pairs(wi, wo)
+    d = np.asarray(A, float) * ((1.0 + B * (1.0 - cos_h)) ** (-C))[..., None]
+    g = np.minimum(1.0, np.minimum(2.0 * cos_h * ci / cos_ih, 2.0 * cos_h * co / cos_oh))
+    f = cook_fresnel(float(eta), 0.5 * (cos_ih + cos_oh))
+    lobe = d * (g * f / (np.pi * ci * co))[..., None]
+    return np.where(valid[..., None], np.asarray(diffuse) / np.pi + lobe, 0.0)
+
+
+SGD_COLUMNS = {"diffuse": "rhoD", "specular": "rhoS", "alpha": "alpha", "p": "p", "f0": "f0", "f1": "f1",
+               "K": "kap", "Lambda": "lambda", "c": "c", "k": "k", "theta0": "theta0"}
+
+
+def sgd_parameters(source) -> dict[str, np.ndarray]:
+    """:func:`sgd_brdf`'s keyword arguments (RGB arrays) from a Bagher line or a ``sgd_merl_params`` row.
+
+    ``.fit``: diffuse = Lambertian albedo, specular = albedo, f0, f1 =
+    eta[0], eta[1], the rest by name; CSV: the ``_r, _g, _b`` columns of
+    :data:`SGD_COLUMNS` (``error_*`` is not a parameter).
+    """
+    if isinstance(source, PublishedFit):
+        if source.model != "Bagher":
+            raise ValueError(f"{source.table}:{source.line}: {source.model} is not the Bagher model")
+        q = source.params
+        values = {"diffuse": source.diffuse, "specular": q["albedo"], "f0": q["eta"][0], "f1": q["eta"][1],
+                  **{key: q[key] for key in ("alpha", "p", "K", "Lambda", "c", "k", "theta0")}}
+    else:
+        values = {key: [source[f"{column}_{c}"] for c in "rgb"] for key, column in SGD_COLUMNS.items()}
+    return {key: _rgb(value) for key, value in values.items()}
+
+
+def abc_parameters(source) -> dict[str, Any]:
+    """:func:`abc_brdf`'s keyword arguments from a LowMicrofacetFit line or an ``abc_merl_params`` row."""
+    if isinstance(source, PublishedFit):
+        if source.model != "LowMicrofacetFit":
+            raise ValueError(f"{source.table}:{source.line}: {source.model} is not Löw's ABC model")
+        q = source.params
+        return {"diffuse": _rgb(source.diffuse), "A": _rgb(q["A"]), "B": float(q["B"]), "C": float(q["C"]),
+                "eta": float(q["eta"])}
+    return {"diffuse": _rgb([source[f"kD_{c}"] for c in "rgb"]), "A": _rgb([source[f"A_{c}"] for c in "rgb"]),
+            "B": float(source["B"]), "C": float(source["C"]), "eta": float(source["ior"])}
+
+
+def csv_rows_by_material(table: str) -> dict[str, dict[str, Any]]:
+    """A shipped CSV table's rows by MERL material name (the ``name`` column)."""
+    return {row["name"]: row for row in read_csv_table(table)}
+
+
+def evaluate_csv_row(table: str, row, wi, wo) -> np.ndarray:
+    """The BRDF (..., 3) in 1/sr of one row of a shipped CSV table, as jdupuy/dj_brdf evaluates it.
+
+    ``table``: ``"sgd_merl_params"`` (:func:`sgd_brdf`) or
+    ``"abc_merl_params"`` (:func:`abc_brdf`); ``row``: a dict from
+    :func:`read_csv_table` or a material name.
+    """
+    if table not in CSV_TABLES:
+        raise ValueError(f"unknown CSV table {table!r}; shipped: {', '.join(CSV_TABLES)}")
+    if isinstance(row, str):
+        rows = csv_rows_by_material(table)
+        if row not in rows:
+            raise ValueError(f"{table}: no row for material {row!r}")
+        row = rows[row]
+    if table == "sgd_merl_params":
+        return sgd_brdf(wi, wo, **sgd_parameters(row))
+    return abc_brdf(wi, wo, **abc_parameters(row))
