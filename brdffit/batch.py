@@ -303,8 +303,7 @@ def _starts(model, layout: Layout, problems: Problems, fix, limits, count, rough
     """(best, second) start values (B, P) in model parameter order, by scoring a roughness grid."""
     grid = _shape_grid(model, fix, count, roughness)
     shapes = {name: np.asarray([g[name] for g in grid], float) for name in model.param_names}
-    kd, ks, costs = _over_devices(partial(_score_grid, model, problems.logarithmic), *problems.as_args(),
-                                  shared=(shapes,))
+    kd, ks, costs = _over_devices(_grid_scorer(model, problems.logarithmic), *problems.as_args(), shared=(shapes,))
     order = np.argsort(costs, axis=1)
     picks = []
     channel_suffix = [""] if model.channels == 1 else ["_r", "_g", "_b"]
@@ -394,41 +393,69 @@ def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps:
 
 
 def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
-    """:func:`_solve_chunks` with the chunks dealt over every device: one call per device, in flight together.
-
-    JAX dispatches asynchronously, so each device works through its own
-    chunks at its own pace.  Sharding the vmapped ``while_loop`` instead would
-    make the devices meet, at every LM step, for an all-reduce of "is any
-    problem still running" (and ``shard_map`` trips lineax's structure
-    checks).  Outputs are numpy, in the order of ``u0``.
-    """
+    """:func:`_solve_chunks` with the chunks dealt over every device (:func:`_over_devices`); numpy outputs."""
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
         mesh = devices.mesh("problem")
         sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
         out = _solve_chunks(layout, jax.device_put(u0, sharding), tuple(jax.device_put(a, sharding) for a in args),
                             rtol, atol, max_steps)
         return tuple(np.asarray(jax.experimental.multihost_utils.process_allgather(a, tiled=True)) for a in out)
-    return _over_devices(lambda u, a: _solve_chunks(layout, u, a, rtol, atol, max_steps), u0, args)
+    return _over_devices(_chunk_solver(layout, rtol, atol, max_steps), u0, args)
+
+
+@lru_cache(maxsize=256)
+def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int):
+    """:func:`_solve_chunks` of (u0, args), one object per setting (so that :func:`_spmd` caches it)."""
+    return lambda u0, args: _solve_chunks(layout, u0, args, rtol, atol, max_steps)
+
+
+@lru_cache(maxsize=64)
+def _grid_scorer(model: Model, logarithmic: bool):
+    return partial(_score_grid, model, logarithmic)
+
+
+@lru_cache(maxsize=64)
+def _normal_matrix_function(layout: Layout):
+    return partial(_normal_matrices, layout)
+
+
+@lru_cache(maxsize=256)
+def _spmd(function, n_shared: int, n_batched: int, mesh):
+    """``function`` as one program over ``mesh``: each device runs it on its rows, with no communication.
+
+    ``jax.shard_map`` over the leading axis: compiled once for every
+    device, and each device's ``while_loop`` runs at its own pace (a
+    sharded ``jit`` of the vmapped loop would instead all-reduce "is any
+    problem still running" at every LM step).  LM's linear solves are
+    :class:`brdffit.solver.NormalCholesky`, which runs inside ``shard_map``.
+    """
+    spec = jax.sharding.PartitionSpec
+    return jax.jit(jax.shard_map(function, mesh=mesh, in_specs=(spec(),) * n_shared + (spec("problem"),) * n_batched,
+                                 out_specs=spec("problem"), check_vma=False))
 
 
 def _over_devices(function, *batched, shared=()):
-    """``function(*shared, *batched)`` with the leading axis of ``batched`` dealt over the local devices.
+    """``function(*shared, *batched)`` with the leading axis of ``batched`` split over the devices; numpy outputs.
 
-    One asynchronous call per device, on its share of the rows (``shared``
-    goes to every device whole); the outputs (a tuple of arrays, or one
-    array) come back as numpy, concatenated in row order.
+    ``shared`` goes to every device whole.  On one device this is a plain
+    call.  On several, :func:`_spmd`; rows that do not divide evenly are
+    padded with copies of the last row.  ``function`` should be one
+    object per setting (``lru_cache``), or every call compiles again.
     """
-    targets = jax.local_devices()
+    mesh = devices.mesh("problem")
+    if mesh is None:
+        out = function(*shared, *batched)
+        return tuple(np.asarray(a) for a in out) if isinstance(out, tuple) else np.asarray(out)
     rows = jax.tree_util.tree_leaves(batched)[0].shape[0]
-    pending = []
-    for device, part in zip(targets, np.array_split(np.arange(rows), len(targets))):
-        if part.size:
-            put = lambda tree: jax.tree_util.tree_map(lambda a: jax.device_put(a, device), tree)  # noqa: E731
-            pending.append(function(*put(shared), *put(jax.tree_util.tree_map(lambda a: np.asarray(a)[part],
-                                                                              batched))))
-    if not isinstance(pending[0], tuple):
-        return np.concatenate([np.asarray(out) for out in pending])
-    return tuple(np.concatenate([np.asarray(out[k]) for out in pending]) for k in range(len(pending[0])))
+    pad = -rows % mesh.size
+    if pad:
+        batched = jax.tree_util.tree_map(lambda a: np.concatenate([a, np.repeat(np.asarray(a)[-1:], pad, 0)]),
+                                         batched)
+    sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("problem"))
+    out = _spmd(function, len(shared), len(batched), mesh)(*shared, *jax.device_put(batched, sharding))
+    if isinstance(out, tuple):
+        return tuple(np.asarray(a)[:rows] for a in out)
+    return np.asarray(out)[:rows]
 
 
 @partial(jax.jit, static_argnums=0)
@@ -729,7 +756,7 @@ def _batched_normal_matrix(layout: Layout, values: np.ndarray, problems: Problem
     out = []
     for begin in range(0, len(problems), DEFAULT_BLOCK):
         part = problems.take(slice(begin, begin + DEFAULT_BLOCK))
-        out.append(_over_devices(partial(_normal_matrices, layout), q[begin:begin + DEFAULT_BLOCK],
+        out.append(_over_devices(_normal_matrix_function(layout), q[begin:begin + DEFAULT_BLOCK],
                                  tuple(part.as_args())))
     return np.concatenate(out)
 

@@ -13,7 +13,9 @@ from typing import Callable
 
 import equinox as eqx
 import jax
+import jax.flatten_util
 import jax.numpy as jnp
+import jax.scipy as jsp
 import numpy as np
 import lineax as lx
 import optimistix as optx
@@ -43,12 +45,50 @@ def levenberg_marquardt(rtol: float, atol: float) -> optx.LevenbergMarquardt:
 
     - Cholesky on the normal equations (JᵀJ + λI, positive definite for λ > 0):
       2–3× faster than QR on tall Jacobians, and it does not deadlock when
-      sharded over devices (see the STACK notes in the README).
+      sharded over devices (see the STACK notes in the README).  It is
+      :class:`NormalCholesky`, which also runs inside ``shard_map``.
     - A step that changes the loss only at rounding level is accepted (see
       :class:`_RoundingTolerantTrustRegion`).
     """
-    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=lx.Normal(lx.Cholesky()))
+    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=NormalCholesky())
     return eqx.tree_at(lambda s: s.search, solver, _RoundingTolerantTrustRegion())
+
+
+class NormalCholesky(lx.AbstractLinearSolver):
+    """Least squares min ‖A x − b‖ by Cholesky on the normal equations AᵀA x = Aᵀb.
+
+    What ``lineax.Normal(lineax.Cholesky())`` computes, on the materialised
+    matrix A (LM's damped [J; √λ I], a few columns).  lineax's own wrapper
+    composes Aᵀ with A as operators and checks that their structures match;
+    inside ``jax.shard_map`` one structure carries the mesh's sharding and
+    the other does not, so the check fails ("Incompatible linear operator
+    structures").  Working on the matrix avoids it, and lets one compiled
+    LM program run on every device (:func:`brdffit.fit_batch`).  Not
+    transposable: LM's solves are not differentiated.
+    """
+
+    def init(self, operator, options):
+        del options
+        matrix = lx.materialise(operator).as_matrix()
+        factor, _ = jsp.linalg.cho_factor(matrix.T @ matrix)
+        template = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), operator.in_structure())
+        return matrix, factor, template
+
+    def compute(self, state, vector, options):
+        del options
+        matrix, factor, template = state
+        flat, _ = jax.flatten_util.ravel_pytree(vector)  # the rows of as_matrix(), in the same order
+        solution = jsp.linalg.cho_solve((factor, False), matrix.T @ flat)
+        return jax.flatten_util.ravel_pytree(template)[1](solution), lx.RESULTS.successful, {}
+
+    def transpose(self, state, options):
+        raise NotImplementedError("NormalCholesky solves are not transposed (LM's steps are not differentiated)")
+
+    def conj(self, state, options):
+        raise NotImplementedError("NormalCholesky solves are real")
+
+    def assume_full_rank(self):
+        return True
 
 
 ROUNDING_EPS = 500  # |Δ Σr²| ≤ 500 ε Σr² is rounding noise (ε of the loss's dtype: 1.1e-13 in float64)
