@@ -438,11 +438,12 @@ def _over_devices(function, *batched, shared=()):
     """``function(*shared, *batched)`` with the leading axis of ``batched`` split over the devices; numpy outputs.
 
     ``shared`` goes to every device whole.  On one device this is a plain
-    call.  On several, :func:`_spmd`; rows that do not divide evenly are
+    call.  On several (this process's devices), :func:`_spmd`; rows that do not divide evenly are
     padded with copies of the last row.  ``function`` should be one
     object per setting (``lru_cache``), or every call compiles again.
     """
-    mesh = devices.mesh("problem")
+    local = jax.local_devices()  # with several hosts, each process works on its own devices here
+    mesh = jax.sharding.Mesh(np.array(local), ("problem",)) if len(local) > 1 else None
     if mesh is None:
         out = function(*shared, *batched)
         return tuple(np.asarray(a) for a in out) if isinstance(out, tuple) else np.asarray(out)
