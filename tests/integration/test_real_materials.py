@@ -1,7 +1,6 @@
 """Real materials end to end: synth --material, MERL .binary files at the CLI, instrument files, and a fast
 subset of the comparison with the published fits."""
 
-import importlib.util
 import os
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import brdffit
 from brdffit.cli import main
 from brdffit.datasets import merl, nbrdf
 from brdffit.models import get as get_model
+from tests.conftest import compare_published_module
 
 ROOT = Path(__file__).parents[2]
 EXAMPLES = ROOT / "examples" / "data"
@@ -108,17 +108,10 @@ def test_instrument_files_fit_end_to_end(name, tmp_path, capsys):
     assert (EXAMPLES / "LICENSE.lumos-sat").exists() and (EXAMPLES / "LICENSE.satellite-optical-brightness").exists()
 
 
-def _comparison():
-    spec = importlib.util.spec_from_file_location("compare_published", ROOT / "benchmarks" / "compare_published.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_comparison_fast_subset(tmp_path):
     """3 materials × Cook–Torrance with Ngan's L2, on a coarser MERL-like design: brdffit's error is at
     most the published parameters' error on the same samples, with the same metric."""
-    compare = _comparison()
+    compare = compare_published_module()
     rows, summary = compare.run(["ngan_cooktorrance"], 3, ("merl", (16, 8, 8)), tmp_path, say=lambda *a: None)
     assert len(rows) == 3
     for row in rows:
@@ -131,7 +124,7 @@ def test_comparison_fast_subset(tmp_path):
 def test_comparison_ranks_each_table_against_its_papers_cook_torrance():
     """The summary's consistency check: Blinn–Phong n enters as its Beckmann-equivalent σ = √(2/(n + 2)),
     so a table that follows the Cook–Torrance ranks exactly scores ρ = 1, one that reverses them −1."""
-    compare = _comparison()
+    compare = compare_published_module()
     sigma = np.array([0.005, 0.02, 0.1, 0.3, 0.6])
     rows = []
     for k, s in enumerate(sigma):
@@ -152,7 +145,7 @@ def test_comparison_ranks_each_table_against_its_papers_cook_torrance():
 def test_comparison_blinn_phong_bound_keeps_the_exponent_stderr():
     """On n ∈ [0, 1e6] fit_batch's logit reads n < 123 as "at the bound" and drops its stderr; the
     comparison's n ∈ [1, 1e6] does not. Noise-free Blinn–Phong + diffuse data at n = 20."""
-    compare = _comparison()
+    compare = compare_published_module()
     wi, wo = compare.merl_design(12, 6, 6)
     truth = {"kd_r": 0.3, "kd_g": 0.2, "kd_b": 0.1, "ks_r": 0.05, "ks_g": 0.04, "ks_b": 0.03, "n": 20.0}
     model = get_model("blinn_phong", channels=3)

@@ -5,9 +5,7 @@ Sources of the definitions: bsdfbenchmark/bbm ``include/bsdfmodel/bagher.h``,
 ``include/ndf/low.h``; jdupuy/dj_brdf ``dj_brdf.h`` (``sgd::eval``, ``abc::eval``).
 """
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,9 +13,10 @@ import pytest
 import brdffit
 from brdffit.datasets import nbrdf, published
 
+from tests.conftest import compare_published_module
+
 from .test_datasets import lobe_albedo
 
-ROOT = Path(__file__).resolve().parents[2]
 SGD, ABC = "sgd_merl_params", "abc_merl_params"
 # the two SGD tables hold the same fits but for these (see test_the_sgd_fit_table_and_csv_hold_the_same_fits)
 SGD_DIFFERENT = {"chrome", "chrome-steel"}
@@ -233,17 +232,10 @@ def test_interface_errors_and_shapes():
 
 # -- benchmarks/compare_published.py: the context table -----------------------------------------
 
-def _comparison():
-    spec = importlib.util.spec_from_file_location("compare_published", ROOT / "benchmarks" / "compare_published.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_comparison_context_uses_the_same_samples_and_metric(tmp_path):
     """The context errors are the script's metric of the published SGD (.fit) and ABC (CSV) fits on its samples;
     brdffit's error per material is its best over the tables with that loss (no fitting here: made-up rows)."""
-    compare = _comparison()
+    compare = compare_published_module()
     wi, wo = compare.merl_design(8, 4, 4)
     materials = ["blue-acrylic", "delrin"]
     values = np.stack([nbrdf.load("merl/" + m).brdf(wi, wo) for m in materials])
