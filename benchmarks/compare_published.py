@@ -163,6 +163,7 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
     started = time.perf_counter()
     cache: dict[str, np.ndarray] = {}
     context_errors: dict[str, dict[str, np.ndarray]] = {}
+    context_by_loss: dict[tuple, dict[str, np.ndarray]] = {}
     for table in tables:
         model, loss, _, label = TABLES[table]
         fits = published.read_table(table)[:n_materials]
@@ -188,7 +189,10 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
                                                                       *_angles(wi, wo))).reshape(len(wi), 3)
                                           for b in range(len(fits))]))
         theirs = metric(problems, np.stack([published.evaluate(f, wi, wo) for f in fits]))
-        context_errors[table] = context_errors_for(problems, [f.material for f in fits], wi, wo)
+        key = (loss, tuple(f.material for f in fits))  # the same for every table of one loss: evaluate once
+        if key not in context_by_loss:
+            context_by_loss[key] = context_errors_for(problems, list(key[1]), wi, wo)
+        context_errors[table] = context_by_loss[key]
         rough, rough_err, anisotropy = fitted_roughness(model, result)
         for b, f in enumerate(fits):
             rows.append({
