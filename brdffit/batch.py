@@ -38,6 +38,7 @@ import jax
 import jax.experimental.multihost_utils
 import jax.numpy as jnp
 import numpy as np
+import lineax as lx
 import optimistix as optx
 
 from . import devices, init as initial
@@ -380,6 +381,8 @@ def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps:
     """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
 
     ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see :func:`_held`).
+    Returns the solutions, result indices, step counts, costs and JᵀJ in
+    natural coordinates at the solutions (:func:`_final_normal_matrix`).
     """
     residuals = _held_residual_function(layout)
     solver = levenberg_marquardt(rtol, atol)
@@ -387,9 +390,29 @@ def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps:
     def one(u, problem):
         solution = optx.least_squares(residuals, solver, u, args=problem, max_steps=max_steps, throw=False)
         r = residuals(solution.value, problem)
-        return solution.value, solution.result._value, solution.stats["num_steps"], jnp.sum(r * r)
+        return (solution.value, solution.result._value, solution.stats["num_steps"], jnp.sum(r * r),
+                _final_normal_matrix(layout, solution))
 
     return jax.lax.map(lambda chunk: jax.vmap(one)(*chunk), (u0, args))
+
+
+def _final_normal_matrix(layout: Layout, solution):
+    """JᵀJ in natural coordinates from the Jacobian LM holds at its solution (no new model evaluation).
+
+    optimistix keeps ∂r/∂u at the last accepted point, which is the
+    solution; each natural coordinate q_k is a function of u_k alone, so
+    ∂r/∂q = ∂r/∂u · diag(1 / (dq_k/du_k)).  Where that is not finite (a
+    coordinate saturated at a bound), and for mixtures (whose weights mix
+    coordinates), it is NaN: :func:`_standard_errors` then evaluates J
+    afresh (:func:`_batched_normal_matrix`).
+    """
+    size = len(layout.free) + (layout.n_lobes - 1 if layout.weights_free else 0)
+    if layout.weights_free:
+        return jnp.full((size, size), jnp.nan)
+    jac = lx.materialise(solution.state.f_info.jac).as_matrix()
+    slope = jnp.diag(jax.jacfwd(lambda u: jnp.stack([layout.params(u)[n] for n, *_ in layout.free]))(solution.value))
+    gram = (jac.T @ jac) / (slope[:, None] * slope[None, :])
+    return jnp.where(jnp.all(jnp.isfinite(gram)), gram, jnp.nan)
 
 
 def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
@@ -490,6 +513,7 @@ def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, bloc
     block = max(chunk, int(math.ceil(block / chunk)) * chunk)
     out_u = np.empty_like(u0)
     out_status, out_steps, out_cost = np.empty(total, int), np.empty(total, int), np.empty(total)
+    out_gram = None
     args_all = problems.as_args() + tuple(holds)
     for begin in range(0, total, block):
         size, width = _bucket(min(block, total - begin), chunk, block, n_devices if hosts else 1, whole=whole)
@@ -498,15 +522,18 @@ def _run(layout: Layout, u0: np.ndarray, problems: Problems, *, chunk: int, bloc
         index = np.arange(begin, begin + size)
         index = np.where(index < total, index, begin)  # pad the last block with copies of its first problem
         shaped = lambda a: a[index].reshape(n_chunks, width, *a.shape[1:])  # noqa: E731
-        u, status, steps, cost = (a.reshape(size, *a.shape[2:]) for a in _solve_on_devices(
+        u, status, steps, cost, gram = (a.reshape(size, *a.shape[2:]) for a in _solve_on_devices(
             layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps))
         count = min(block, total - begin)
         done = slice(begin, begin + count)
+        if out_gram is None:
+            out_gram = np.empty((total, *gram.shape[1:]))
         out_u[done], out_status[done], out_steps[done], out_cost[done] = u[:count], status[:count], steps[:count], \
             cost[:count]
+        out_gram[done] = gram[:count]
         if progress is not None:
             progress.update(count)
-    return out_u, out_status, out_steps, out_cost
+    return out_u, out_status, out_steps, out_cost, out_gram
 
 
 def _bucket(count: int, chunk: int, block: int, multiple: int = 1, whole: bool = False) -> tuple[int, int]:
@@ -535,18 +562,18 @@ def _phased(layout: Layout, u0: np.ndarray, problems: Problems, *, first: int, m
     """
     first = min(first, max_steps)
     holds = holds if holds is not None else _no_holds(layout, len(problems))
-    u, result, steps, cost = _run(layout, u0, problems, max_steps=first, progress=progress, whole=True, holds=holds,
-                                  **kwargs)
+    u, result, steps, cost, gram = _run(layout, u0, problems, max_steps=first, progress=progress, whole=True,
+                                        holds=holds, **kwargs)
     running = np.flatnonzero(result != 0)
     if running.size and max_steps > first:
         # narrower chunks for the few that continue: each chunk runs as long as its slowest member
         kwargs = dict(kwargs, chunk=min(kwargs["chunk"], CONTINUATION_CHUNK))
-        u_more, result_more, steps_more, cost_more = _run(layout, u[running], problems.take(running),
-                                                          max_steps=max_steps - first,
-                                                          holds=tuple(h[running] for h in holds), **kwargs)
-        u[running], result[running], cost[running] = u_more, result_more, cost_more
+        u_more, result_more, steps_more, cost_more, gram_more = _run(
+            layout, u[running], problems.take(running), max_steps=max_steps - first,
+            holds=tuple(h[running] for h in holds), **kwargs)
+        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more
         steps[running] += steps_more
-    return u, result, steps, cost
+    return u, result, steps, cost, gram
 
 
 def _near_bounds(layout: Layout, u: np.ndarray) -> np.ndarray:
@@ -619,7 +646,7 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
     solve = partial(_phased, chunk=chunk_size, block=block_size, rtol=rtol, atol=atol, first=int(first_steps))
     bar = _progress_bar(len(problems), f"fit {model.name}") if progress else None
     try:
-        u, result, steps, cost = solve(layout, u0, problems, max_steps=int(max_steps), progress=bar)
+        u, result, steps, cost, gram = solve(layout, u0, problems, max_steps=int(max_steps), progress=bar)
     finally:
         if bar is not None:
             bar.close()
@@ -633,16 +660,16 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
     sides = _near_bounds(layout, u)
     values = _values_in_model_order(layout, u)
     hold = partial(_hold_bounds, layout, model, solve, problems, values, cost, status, steps, has_data,
-                   retry_steps=int(retry_steps), held_mask=held_mask)
+                   retry_steps=int(retry_steps), held_mask=held_mask, gram=gram)
     hold(sides)
     retry = np.flatnonzero((status == NOT_CONVERGED) & has_data)
     retried = len(retry)
     if retry.size:
-        u_retry, result_retry, steps_retry, cost_retry = solve(layout, _unbounded(layout, second[retry]),
-                                                               problems.take(retry), max_steps=int(retry_steps))
+        u_retry, result_retry, steps_retry, cost_retry, gram_retry = solve(
+            layout, _unbounded(layout, second[retry]), problems.take(retry), max_steps=int(retry_steps))
         better = (result_retry == 0) | (np.isfinite(cost_retry) & (cost_retry < cost[retry]))
         pick = retry[better]
-        u[pick], cost[pick] = u_retry[better], cost_retry[better]
+        u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]
         values[pick] = _values_in_model_order(layout, u_retry[better])
         sides[pick] = _near_bounds(layout, u_retry[better])
         status[pick] = np.where(result_retry[better] == 0, RETRIED, NOT_CONVERGED)
@@ -650,7 +677,7 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
         hold(sides)
     status = np.where(has_data, status, NO_DATA)
 
-    stderr = _standard_errors(layout, model, values, problems, cost, status, held_mask, sides)
+    stderr = _standard_errors(layout, model, values, problems, cost, status, held_mask, sides, gram)
     dof = problems.n_values - layout.n_free
     seconds = time.perf_counter() - started
     statistics = {
@@ -665,7 +692,7 @@ def fit_batch(problems: Problems | Sequence[Measurements], model: Model | str, *
 
 
 def _hold_bounds(layout: Layout, model: Model, solve, problems: Problems, values, cost, status, steps, has_data,
-                 sides, retry_steps: int, held_mask: np.ndarray) -> None:
+                 sides, retry_steps: int, held_mask: np.ndarray, gram: np.ndarray) -> None:
     """Re-solve non-converged problems whose coordinate ran off to a bound with it held there (in place).
 
     Every pattern of held parameters goes through the same compiled solver
@@ -681,8 +708,8 @@ def _hold_bounds(layout: Layout, model: Model, solve, problems: Problems, values
     start = values[stuck].copy()
     columns = [model.param_names.index(name) for name, *_ in layout.free]
     start[:, columns] = np.where(hold, held, start[:, columns])
-    u_p, result_p, steps_p, cost_p = solve(layout, _unbounded(layout, start), problems.take(stuck),
-                                           max_steps=int(retry_steps), holds=(hold, held))
+    u_p, result_p, steps_p, cost_p, gram_p = solve(layout, _unbounded(layout, start), problems.take(stuck),
+                                                   max_steps=int(retry_steps), holds=(hold, held))
     ok = (result_p == 0) & (cost_p <= cost[stuck] * (1 + 1e-9) + 1e-300)
     solved = _values_in_model_order(layout, u_p[ok])
     solved[:, columns] = np.where(hold[ok], held[ok], solved[:, columns])
@@ -692,6 +719,7 @@ def _hold_bounds(layout: Layout, model: Model, solve, problems: Problems, values
     status[members] = AT_BOUND
     steps[stuck] += steps_p
     held_mask[members] = hold[ok]
+    gram[members] = gram_p[ok]
 
 
 def _values_in_model_order(layout: Layout, u: np.ndarray) -> np.ndarray:
@@ -704,8 +732,11 @@ def _batched_params(layout: Layout, u):
     return jax.vmap(layout.params)(u)
 
 
-def _standard_errors(layout, model, values, problems, cost, status, held_mask, sides):
+def _standard_errors(layout, model, values, problems, cost, status, held_mask, sides, gram):
     """(B, P) standard errors from JᵀJ in natural coordinates, scaled by χ²/dof unless the loss is chi2.
+
+    ``gram`` (B, P, P) is JᵀJ from the solver (:func:`_final_normal_matrix`);
+    where it is NaN, J is evaluated again at ``values``.
 
     A parameter held at its bound (``held_mask``) has no standard error; the
     others' come from JᵀJ without its row and column (here: replaced by
@@ -716,7 +747,10 @@ def _standard_errors(layout, model, values, problems, cost, status, held_mask, s
     members = np.flatnonzero(np.isin(status, (CONVERGED, RETRIED, NOT_CONVERGED, AT_BOUND)))
     if not members.size or not layout.free:
         return stderr
-    jtj = _batched_normal_matrix(layout, values[members], problems.take(members))
+    jtj = gram[members]
+    again = np.flatnonzero(~np.all(np.isfinite(jtj), axis=(1, 2)))
+    if again.size:
+        jtj[again] = _batched_normal_matrix(layout, values[members[again]], problems.take(members[again]))
     size = jtj.shape[1]
     held = np.zeros((len(members), size), bool)
     held[:, : len(layout.free)] = held_mask[members]
