@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 
 from ..geometry import half_vector
@@ -68,11 +69,30 @@ def beckmann_lambda(cos_theta, sigma):
     a = cot_theta * (1.0 / sigma)
     inside = a < _A_LARGE
     a = jnp.where(inside, a, _A_LARGE)
+    return jnp.where(inside, _smith_lambda(a, sigma * tan_theta), 0.0)
+
+
+@jax.custom_jvp
+def _smith_lambda(a, inverse_a):
+    """Λ(a) = (exp(−a²) b/√π − erfc(a)) / 2 with b = 1/a passed in (a product, not a division, per walker).
+
+    Its derivative is the analytic one (below): differentiating the
+    rational forms of erfc term by term would cost several times the value.
+    """
     gaussian = jnp.exp(-a * a)
-    first = gaussian * (sigma * tan_theta) * _INVERSE_SQRT_PI  # exp(−a²) / (a√π)
+    first = gaussian * inverse_a * _INVERSE_SQRT_PI  # exp(−a²) / (a√π)
     near = first - 1.0 + a * _polynomial(_ERF_T, a * a) / _polynomial(_ERF_U, a * a)
     far = first - gaussian * _polynomial(_ERFC_P, a) / _polynomial(_ERFC_Q, a)
-    return jnp.where(inside, 0.5 * jnp.where(a < 1.0, near, far), 0.0)
+    return 0.5 * jnp.where(a < 1.0, near, far)
+
+
+@_smith_lambda.defjvp
+def _smith_lambda_jvp(primals, tangents):
+    """∂Λ/∂a = exp(−a²)(1 − a b)/√π, ∂Λ/∂b = exp(−a²)/(2√π): with b = 1/a, dΛ/da = −exp(−a²)/(2√π a²)."""
+    a, inverse_a = primals
+    da, dinverse_a = tangents
+    weight = jnp.exp(-a * a) * _INVERSE_SQRT_PI
+    return _smith_lambda(a, inverse_a), weight * ((1.0 - a * inverse_a) * da + 0.5 * dinverse_a)
 
 
 def beckmann_g1(cos_theta, sigma):

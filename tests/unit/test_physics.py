@@ -158,3 +158,18 @@ def test_beckmann_lambda_against_scipy_erfc():
     bound = 1e-15 * (5 + 2 * a**2)
     assert np.all(relative <= bound), (a[np.argmax(relative / bound)], np.max(relative / bound))
     np.testing.assert_array_equal(beyond, 0.0)
+
+
+def test_beckmann_lambda_derivative_is_the_analytic_one():
+    """dΛ/dσ through Λ's custom JVP equals central differences and −exp(−a²)/(2√π a²) · da/dσ, a = cot θ/σ."""
+    cos_theta = np.array([0.05, 0.3, 0.6, 0.9, 0.97])
+    with jax.enable_x64(True):
+        for sigma in (0.05, 0.3, 1.2):
+            grad = jax.vmap(jax.grad(models.beckmann_lambda, argnums=1), (0, None))(jnp.asarray(cos_theta), sigma)
+            step = 1e-6 * sigma
+            central = (np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma + step))
+                       - np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma - step))) / (2 * step)
+            a = cos_theta / np.sqrt(1 - cos_theta**2) / sigma
+            analytic = np.where(a < 8, -np.exp(-a * a) / (2 * np.sqrt(np.pi) * a * a) * (-a / sigma), 0.0)
+            np.testing.assert_allclose(np.asarray(grad), analytic, rtol=1e-12, atol=1e-300)
+            np.testing.assert_allclose(np.asarray(grad), central, rtol=1e-6, atol=1e-12)
