@@ -12,6 +12,8 @@ sqrt(0.68·0.32/N).
   fails it about 1 % of the time.
 - Fast (N = 40, χ² only): the 1σ fraction within 68 % ± 3 sd and the 2σ
   fraction (95.4 %) ≥ 82 %.
+- Batched (2,000 problems, one ``fit_batch``): each parameter's 1σ fraction
+  within 68 % ± 3 sd (measured at 4,000 problems: 68.4–68.7 %).
 
 The ``relative`` loss is left out on purpose: dividing by the noisy y
 biases it by ~σ² per sample, and at 3 % noise its 1σ coverage of kd falls
@@ -57,3 +59,29 @@ def test_coverage_fast():
 def test_coverage_over_400_datasets(loss):
     one, _ = _coverage(400, loss, first_seed=5000)
     assert np.all(np.abs(one - 0.68) <= 0.06), one
+
+
+def test_batch_coverage_over_2000_problems():
+    """fit_batch's stderr (from the Jacobian LM holds at its solution): ±1 stderr covers 68 % ± 3 sd.
+
+    2,000 problems of 64 random directions each, truths drawn over the
+    ranges of ``benchmarks/bench_batch.py``, 1 % relative noise, χ².
+    """
+    rng = np.random.default_rng(11)
+    n, samples = 2000, 64
+    design = data_synth.make_design("random", n=samples + 16, distribution="cosine", seed=3).limited(theta_max=85.0)
+    keep = slice(0, samples)
+    angles = [np.asarray(a)[keep] for a in (design.theta_i, design.phi_i, design.theta_o, design.phi_o)]
+    truth = np.stack([rng.uniform(0.05, 0.5, n), rng.uniform(0.2, 1.0, n), rng.uniform(0.08, 0.5, n)], axis=1)
+    clean = np.stack([brdffit.evaluate("beckmann", {"kd": kd, "ks": ks, "sigma": s}, *angles) for kd, ks, s in truth])
+    stderr = 0.01 * clean + 1e-6
+    values = clean + stderr * rng.standard_normal(clean.shape)
+    wi, wo = brdffit.geometry.directions_from_degrees(*angles)
+    problems = brdffit.problems_from_arrays(np.broadcast_to(np.asarray(wi), (n, samples, 3)),
+                                            np.broadcast_to(np.asarray(wo), (n, samples, 3)), values, stderr=stderr)
+    result = brdffit.fit_batch(problems, "beckmann")
+    sd = np.sqrt(0.68 * 0.32 / n)
+    for k, name in enumerate(("kd", "ks", "sigma")):
+        z = (result[name] - truth[:, k]) / result.error(name)
+        assert np.all(np.isfinite(z)), name
+        assert abs(np.mean(np.abs(z) <= 1) - 0.68) < 3 * sd, (name, np.mean(np.abs(z) <= 1))
