@@ -8,7 +8,8 @@ same priors), same emcee settings and seed.  It also times the
 log-probability calls alone, so the rest is emcee's per-step Python cost.
 
 brdffit runs as the CLI does: the CPU split into one JAX device per core
-(:func:`brdffit.use_cpu_cores`), the walkers sharded over them; ``--devices 1``
+(:func:`brdffit.use_cpu_cores`); the walkers stay on one of them (see
+``SHARD_WALKERS_ON_CPU`` in ``brdffit/posterior.py``); ``--devices 1``
 keeps JAX's single CPU device.  The numpy baseline runs on one core, as
 numpy's element-wise code does.
 """

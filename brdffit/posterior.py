@@ -97,8 +97,9 @@ def _batched(target: Target):
     return jax.jit(jax.vmap(partial(_log_probability, target=target), in_axes=(0, None)))
 
 
-# On a CPU, XLA already spreads one walker batch's element-wise work over the cores: measured on the
-# 2-core machine, 16 walkers × 2,960 samples took 1.62 ms on one device and 1.98 ms sharded over two.
+# On a CPU a second device does not pay for a call this short: measured on the 2-core machine, 16 walkers ×
+# 2,960 samples took 1.40 ms on one device, 1.42 ms through shard_map over two and 1.9 ms as two
+# asynchronous calls (XLA runs the call on one core; pinned to one core it takes the same time).
 SHARD_WALKERS_ON_CPU = False
 
 
