@@ -327,6 +327,24 @@ def roughness(fit: PublishedFit) -> float:
     return float(fit.params[CONVERTIBLE[fit.model][1]])
 
 
+def _pairs(wi, wo):
+    """Shared geometry: (valid, N·ωi, N·ωo, N·H, ωi·H, ωo·H); the cosines are 1 where not valid."""
+    wi, wo = np.broadcast_arrays(np.asarray(wi, float), np.asarray(wo, float))
+    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
+    ci, co = np.where(valid, wi[..., 2], 1.0), np.where(valid, wo[..., 2], 1.0)
+    h = wi + wo
+    h = h / np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    cos_h = np.clip(h[..., 2], 1e-12, 1.0)
+    cos_ih = np.where(valid, np.clip(np.sum(wi * h, axis=-1), 1e-12, 1.0), 1.0)
+    cos_oh = np.where(valid, np.clip(np.sum(wo * h, axis=-1), 1e-12, 1.0), 1.0)
+    return valid, ci, co, cos_h, cos_ih, cos_oh
+
+
+def _v_cavity(ci, co, cos_h, cos_ih, cos_oh) -> np.ndarray:
+    """The V-cavity G = min(1, 2 (N·H)(N·ωi)/(ωi·H), 2 (N·H)(N·ωo)/(ωo·H)) (bbm ``maskingshadowing/vgroove.h``)."""
+    return np.minimum(1.0, np.minimum(2.0 * cos_h * ci / cos_ih, 2.0 * cos_h * co / cos_oh))
+
+
 def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndarray:
     """The published BRDF (..., 3) in 1/sr at unit-vector pairs, as bbm defines it (numpy).
 
@@ -343,12 +361,7 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
     if fit.model not in CONVERTIBLE:
         raise ValueError(f"no evaluator for {fit.model}; supported: {', '.join(EVALUABLE)}")
     wi, wo = np.broadcast_arrays(np.asarray(wi, float), np.asarray(wo, float))
-    cos_i, cos_o = wi[..., 2], wo[..., 2]
-    valid = (cos_i > 0) & (cos_o > 0)
-    ci, co = np.where(valid, cos_i, 1.0), np.where(valid, cos_o, 1.0)
-    h = wi + wo
-    h = h / np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
-    cos_h = np.clip(h[..., 2], 1e-12, 1.0)
+    valid, ci, co, cos_h, cos_ih, cos_oh = _pairs(wi, wo)
     tan2 = (1.0 - cos_h**2) / cos_h**2
     p = fit.params
     albedo = _rgb(p["albedo"])
@@ -357,10 +370,7 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
         d = np.exp(-tan2 / m**2) / (m**2 * cos_h**4)  # bbm beckmann eval without its 1/π
         if fit.model == "NganCookTorrance":
             d = d / np.pi  # Normalize = true in ngan.h
-        cos_ih, cos_oh = np.sum(wi * h, axis=-1), np.sum(wo * h, axis=-1)
-        g = np.minimum(1.0, np.minimum(2 * cos_h * ci / np.maximum(cos_ih, 1e-12),
-                                       2 * cos_h * co / np.maximum(cos_oh, 1e-12)))
-        g = np.where((cos_ih > 0) & (cos_oh > 0), g, 0.0)
+        g = _v_cavity(ci, co, cos_h, cos_ih, cos_oh)
         c = 0.5 * (cos_ih + cos_oh)
         if fit.model == "NganCookTorrance":
             f = float(p["eta"]) + (1.0 - float(p["eta"])) * (1.0 - c) ** 5
@@ -385,19 +395,6 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
 
 
 # -- Bagher 2012 (shifted gamma) and Löw 2012 (ABC): models brdffit has no counterpart for -------
-
-def _pairs(wi, wo):
-    """Shared geometry: (valid, N·ωi, N·ωo, N·H, ωi·H, ωo·H); the cosines are 1 where not valid."""
-    wi, wo = np.broadcast_arrays(np.asarray(wi, float), np.asarray(wo, float))
-    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
-    ci, co = np.where(valid, wi[..., 2], 1.0), np.where(valid, wo[..., 2], 1.0)
-    h = wi + wo
-    h = h / np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
-    cos_h = np.clip(h[..., 2], 1e-12, 1.0)
-    cos_ih = np.where(valid, np.clip(np.sum(wi * h, axis=-1), 1e-12, 1.0), 1.0)
-    cos_oh = np.where(valid, np.clip(np.sum(wo * h, axis=-1), 1e-12, 1.0), 1.0)
-    return valid, ci, co, cos_h, cos_ih, cos_oh
-
 
 def sgd_ndf(cos_h, alpha, p, K) -> np.ndarray:
     """Bagher's shifted gamma distribution (..., 3) in 1/sr, per channel (bbm ``include/ndf/sgd.h``)::
@@ -479,7 +476,7 @@ def abc_brdf(wi, wo, *, diffuse, A, B, C, eta) -> np.ndarray:
     """
     valid, ci, co, cos_h, cos_ih, cos_oh = _pairs(wi, wo)
     d = np.asarray(A, float) * ((1.0 + B * (1.0 - cos_h)) ** (-C))[..., None]
-    g = np.minimum(1.0, np.minimum(2.0 * cos_h * ci / cos_ih, 2.0 * cos_h * co / cos_oh))
+    g = _v_cavity(ci, co, cos_h, cos_ih, cos_oh)
     f = cook_fresnel(float(eta), 0.5 * (cos_ih + cos_oh))
     lobe = d * (g * f / (np.pi * ci * co))[..., None]
     return np.where(valid[..., None], np.asarray(diffuse) / np.pi + lobe, 0.0)
