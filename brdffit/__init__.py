@@ -1,9 +1,13 @@
 """brdffit: microfacet and specular-lobe parameters from gonioreflectometer data.
 
-The public API is flat: ``brdffit.read_csv``, ``brdffit.evaluate``,
-``brdffit.models.get`` …  Computations run in float64 inside
+The public API is flat: ``brdffit.read_csv``, ``brdffit.fit``,
+``brdffit.posterior``, ``brdffit.models.get`` …  The pipeline's stages are
+packages of small private modules (file → :class:`Measurements` →
+:mod:`brdffit.models` → :mod:`brdffit.fitting` → :mod:`brdffit.sampling` /
+:mod:`brdffit.batch` → :mod:`brdffit.svbrdf`, :mod:`brdffit.export`,
+:mod:`brdffit.report`).  Computations run in float64 inside
 ``jax.enable_x64`` without changing the caller's global JAX configuration
-(see :mod:`brdffit._numerics`).
+(see ``brdffit/_numerics.py``).
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -14,8 +18,7 @@ except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+unknown"
 
 from . import conventions, geometry, models, report
-from .data import Measurements
-from .evaluate import (
+from ._evaluate import (
     brdf_cos_to_brdf,
     brdf_to_brdf_cos,
     brdf_to_reflectance_factor,
@@ -23,26 +26,59 @@ from .evaluate import (
     evaluate,
     reflectance_factor_to_brdf,
 )
+from .batch import BatchResult, BatchStatus, Problems, fit_batch, problems_from_arrays, problems_from_measurements
+from .data import Measurements
+from .devices import use_cpu_cores
+from .fitting import (
+    LOSSES,
+    Comparison,
+    ConvergenceError,
+    FitError,
+    FitResult,
+    LeastSquaresResult,
+    compare,
+    fit,
+    least_squares,
+)
 from .io import MeasurementFileError, read_csv, read_instrument, write_csv
 from .models import seed
+from .sampling import Posterior, Prior, posterior
 
 __all__ = [
-    "__version__", "conventions", "geometry", "models", "report", "seed", "Measurements",
-    "evaluate", "directional_albedo",
-    "brdf_to_brdf_cos", "brdf_cos_to_brdf", "brdf_to_reflectance_factor", "reflectance_factor_to_brdf",
-    "MeasurementFileError", "read_csv", "read_instrument", "write_csv",
+    "__version__",
+    "conventions",
+    "geometry",
+    "models",
+    "report",
+    "seed",
+    "Measurements",
+    "evaluate",
+    "directional_albedo",
+    "brdf_to_brdf_cos",
+    "brdf_cos_to_brdf",
+    "brdf_to_reflectance_factor",
+    "reflectance_factor_to_brdf",
+    "MeasurementFileError",
+    "read_csv",
+    "read_instrument",
+    "write_csv",
+    "Comparison",
+    "FitError",
+    "FitResult",
+    "compare",
+    "fit",
+    "LOSSES",
+    "ConvergenceError",
+    "LeastSquaresResult",
+    "least_squares",
+    "Posterior",
+    "posterior",
+    "Prior",
+    "BatchResult",
+    "BatchStatus",
+    "Problems",
+    "fit_batch",
+    "problems_from_arrays",
+    "problems_from_measurements",
+    "use_cpu_cores",
 ]
-
-from .fit import Comparison, FitError, FitResult, compare, fit  # noqa: E402
-from .residuals import LOSSES  # noqa: E402
-from .solver import ConvergenceError, LeastSquaresResult, least_squares  # noqa: E402
-
-from .batch import BatchResult, Problems, fit_batch, problems_from_arrays, problems_from_measurements  # noqa: E402
-from .posterior import Posterior, posterior  # noqa: E402
-from .priors import Prior  # noqa: E402
-from .devices import use_cpu_cores  # noqa: E402
-
-__all__ += ["Comparison", "FitError", "FitResult", "compare", "fit", "LOSSES", "ConvergenceError",
-            "LeastSquaresResult", "least_squares", "Posterior", "posterior", "Prior",
-            "BatchResult", "Problems", "fit_batch", "problems_from_arrays", "problems_from_measurements",
-            "use_cpu_cores"]

@@ -12,7 +12,8 @@ caller's setting, so they can also be used inside a user's own float32 code.
 from __future__ import annotations
 
 import functools
-from typing import Callable, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 import jax
 import numpy as np

@@ -103,6 +103,7 @@ def _positive(name, x, strict=True):
 
 # -- exact ------------------------------------------------------------------------------
 
+
 def beckmann_sigma_to_alpha(sigma):
     """Beckmann α (Walter 2007; Mitsuba's and pbrt's ``alpha``) from the rms slope σ: α = σ, exactly.
 
@@ -172,8 +173,9 @@ def alphas_to_gltf_anisotropy(alpha_t, alpha_b):
     if np.any(alpha_b <= 0) or np.any(alpha_t < alpha_b) or np.any(alpha_t > 1):
         raise ValueError("KHR_materials_anisotropy needs 0 < αb ≤ αt ≤ 1 (rotate by 90° if αt < αb)")
     with np.errstate(invalid="ignore", divide="ignore"):
-        strength = np.where(alpha_b < 1.0, np.sqrt((alpha_t - alpha_b) / np.where(alpha_b < 1.0, 1.0 - alpha_b, 1.0)),
-                            0.0)
+        strength = np.where(
+            alpha_b < 1.0, np.sqrt((alpha_t - alpha_b) / np.where(alpha_b < 1.0, 1.0 - alpha_b, 1.0)), 0.0
+        )
     return np.sqrt(alpha_b), strength
 
 
@@ -206,6 +208,7 @@ def materialx_alphas_to_roughness_anisotropy(alpha_x, alpha_y):
 
 
 # -- approximate -----------------------------------------------------------------------
+
 
 def blinn_phong_exponent_to_beckmann_sigma(n):
     """σ = √(2/(n + 2)) (Walter et al. 2007, §5.2: α_p = 2 α_b⁻² − 2).  Approximate.
@@ -294,6 +297,7 @@ def equivalent_beckmann_sigma(lobe: str, params) -> tuple[float, float]:
 
 # -- measured accuracy -------------------------------------------------------------------
 
+
 def _graded_rule(scale: float, n_per_panel: int = 48):
     """Gauss–Legendre nodes and weights on [0, π/2], panels graded from the pole by ``scale``."""
     edges = [0.0]
@@ -310,7 +314,7 @@ def _graded_rule(scale: float, n_per_panel: int = 48):
 
 def _beckmann_d(theta, sigma):
     cos = np.cos(theta)
-    return np.exp(-np.tan(theta) ** 2 / sigma**2) / (np.pi * sigma**2 * cos**4)
+    return np.exp(-(np.tan(theta) ** 2) / sigma**2) / (np.pi * sigma**2 * cos**4)
 
 
 def _projected_l1(d_a: Callable, d_b: Callable, scale: float) -> float:
@@ -379,8 +383,9 @@ def measure_error(name: str, value: float, theta_i: float = 0.0) -> float:
         return 0.0
     if name == "blinn_phong_exponent_to_beckmann_sigma":
         n = 2.0 / sigma**2 - 2.0
-        return _projected_l1(lambda t: (n + 2.0) / (2.0 * np.pi) * np.cos(t) ** n,
-                             lambda t: _beckmann_d(t, sigma), sigma)
+        return _projected_l1(
+            lambda t: (n + 2.0) / (2.0 * np.pi) * np.cos(t) ** n, lambda t: _beckmann_d(t, sigma), sigma
+        )
     if name == "gaussian_m_to_beckmann_sigma":
         return _projected_l1(lambda t: _gaussian_d(t, sigma), lambda t: _beckmann_d(t, sigma), sigma)
     if name == "ward_alpha_to_beckmann_sigma":
@@ -401,49 +406,110 @@ class Conversion:
     inverse: Callable
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "formula": self.formula, "exact": self.exact, "source": self.source,
-                "accuracy": self.accuracy}
+        return {
+            "name": self.name,
+            "formula": self.formula,
+            "exact": self.exact,
+            "source": self.source,
+            "accuracy": self.accuracy,
+        }
 
 
 _WALTER = "Walter, Marschner, Li & Torrance 2007, Microfacet models for refraction through rough surfaces"
-CONVERSIONS: dict[str, Conversion] = {c.name: c for c in (
-    Conversion("beckmann_sigma_to_alpha", "alpha = sigma", True, _WALTER + ", eq. 25 (alpha_b is the rms slope)",
-               "exact", beckmann_sigma_to_alpha, beckmann_alpha_to_sigma),
-    Conversion("slope_deviation_to_beckmann_sigma", "sigma = sqrt(2) * s (s: deviation of one slope component)",
-               True, "Beckmann & Spizzichino 1963; D ∝ exp(-(x² + y²)/sigma²)", "exact",
-               slope_deviation_to_beckmann_sigma, beckmann_sigma_to_slope_deviation),
-    Conversion("roughness_to_ggx_alpha", "alpha = roughness²", True,
-               "glTF 2.0 specification, appendix B; Burley 2012; Karis 2013", "exact",
-               roughness_to_ggx_alpha, ggx_alpha_to_roughness),
-    Conversion("gltf_anisotropy_to_alphas", "alpha_t = mix(roughness², 1, strength²), alpha_b = roughness²", True,
-               "KHR_materials_anisotropy (Khronos, ratified)", "exact for alpha_b <= alpha_t <= 1",
-               gltf_anisotropy_to_alphas, alphas_to_gltf_anisotropy),
-    Conversion("materialx_roughness_anisotropy",
-               "alpha_x = roughness²/sqrt(1 - a), alpha_y = roughness²·sqrt(1 - a)", True,
-               "MaterialX 1.39 pbrlib roughness_anisotropy; Burley 2012", "exact for a <= 0.98, alpha_x <= 1",
-               materialx_roughness_anisotropy, materialx_alphas_to_roughness_anisotropy),
-    Conversion("blinn_phong_exponent_to_beckmann_sigma", "sigma = sqrt(2/(n + 2)), n = 2/sigma² - 2", False,
-               _WALTER + ", section 5.2",
-               "peaks equal; relative L1 of D·cos θh ≈ 0.54 sigma² (0.54 % at 0.1, 2.1 % at 0.2, 12.5 % at 0.5)",
-               blinn_phong_exponent_to_beckmann_sigma, beckmann_sigma_to_blinn_phong_exponent),
-    Conversion("gaussian_m_to_beckmann_sigma", "sigma = m", False, "small-angle limit, tan θh ≈ θh",
-               "relative L1 of D·cos θh ≈ 0.62 sigma² (0.62 % at 0.1, 2.4 % at 0.2, 13 % at 0.5)",
-               gaussian_m_to_beckmann_sigma, beckmann_sigma_to_gaussian_m),
-    Conversion("ward_alpha_to_beckmann_sigma", "sigma = alpha (per axis)", False,
-               "Ward 1992; Walter 2005, Notes on the Ward BRDF",
-               "same slope distribution; Ward's lobe is cos θi × Beckmann's at the mirror; relative L1 of the "
-               "lobes at normal incidence 0.12 % (0.02), 2.9 % (0.1), 10.5 % (0.2)",
-               ward_alpha_to_beckmann_sigma, beckmann_sigma_to_ward_alpha),
-    Conversion("phong_exponent_to_blinn_phong_exponent", "n_blinn ≈ 4 n_phong", False,
-               "angle(R, V) ≈ 2 θh near normal incidence", "a starting value only; exports refit",
-               phong_exponent_to_blinn_phong_exponent, blinn_phong_exponent_to_phong_exponent),
-)}
+CONVERSIONS: dict[str, Conversion] = {
+    c.name: c
+    for c in (
+        Conversion(
+            "beckmann_sigma_to_alpha",
+            "alpha = sigma",
+            True,
+            _WALTER + ", eq. 25 (alpha_b is the rms slope)",
+            "exact",
+            beckmann_sigma_to_alpha,
+            beckmann_alpha_to_sigma,
+        ),
+        Conversion(
+            "slope_deviation_to_beckmann_sigma",
+            "sigma = sqrt(2) * s (s: deviation of one slope component)",
+            True,
+            "Beckmann & Spizzichino 1963; D ∝ exp(-(x² + y²)/sigma²)",
+            "exact",
+            slope_deviation_to_beckmann_sigma,
+            beckmann_sigma_to_slope_deviation,
+        ),
+        Conversion(
+            "roughness_to_ggx_alpha",
+            "alpha = roughness²",
+            True,
+            "glTF 2.0 specification, appendix B; Burley 2012; Karis 2013",
+            "exact",
+            roughness_to_ggx_alpha,
+            ggx_alpha_to_roughness,
+        ),
+        Conversion(
+            "gltf_anisotropy_to_alphas",
+            "alpha_t = mix(roughness², 1, strength²), alpha_b = roughness²",
+            True,
+            "KHR_materials_anisotropy (Khronos, ratified)",
+            "exact for alpha_b <= alpha_t <= 1",
+            gltf_anisotropy_to_alphas,
+            alphas_to_gltf_anisotropy,
+        ),
+        Conversion(
+            "materialx_roughness_anisotropy",
+            "alpha_x = roughness²/sqrt(1 - a), alpha_y = roughness²·sqrt(1 - a)",
+            True,
+            "MaterialX 1.39 pbrlib roughness_anisotropy; Burley 2012",
+            "exact for a <= 0.98, alpha_x <= 1",
+            materialx_roughness_anisotropy,
+            materialx_alphas_to_roughness_anisotropy,
+        ),
+        Conversion(
+            "blinn_phong_exponent_to_beckmann_sigma",
+            "sigma = sqrt(2/(n + 2)), n = 2/sigma² - 2",
+            False,
+            _WALTER + ", section 5.2",
+            "peaks equal; relative L1 of D·cos θh ≈ 0.54 sigma² (0.54 % at 0.1, 2.1 % at 0.2, 12.5 % at 0.5)",
+            blinn_phong_exponent_to_beckmann_sigma,
+            beckmann_sigma_to_blinn_phong_exponent,
+        ),
+        Conversion(
+            "gaussian_m_to_beckmann_sigma",
+            "sigma = m",
+            False,
+            "small-angle limit, tan θh ≈ θh",
+            "relative L1 of D·cos θh ≈ 0.62 sigma² (0.62 % at 0.1, 2.4 % at 0.2, 13 % at 0.5)",
+            gaussian_m_to_beckmann_sigma,
+            beckmann_sigma_to_gaussian_m,
+        ),
+        Conversion(
+            "ward_alpha_to_beckmann_sigma",
+            "sigma = alpha (per axis)",
+            False,
+            "Ward 1992; Walter 2005, Notes on the Ward BRDF",
+            "same slope distribution; Ward's lobe is cos θi × Beckmann's at the mirror; relative L1 of the "
+            "lobes at normal incidence 0.12 % (0.02), 2.9 % (0.1), 10.5 % (0.2)",
+            ward_alpha_to_beckmann_sigma,
+            beckmann_sigma_to_ward_alpha,
+        ),
+        Conversion(
+            "phong_exponent_to_blinn_phong_exponent",
+            "n_blinn ≈ 4 n_phong",
+            False,
+            "angle(R, V) ≈ 2 θh near normal incidence",
+            "a starting value only; exports refit",
+            phong_exponent_to_blinn_phong_exponent,
+            blinn_phong_exponent_to_phong_exponent,
+        ),
+    )
+}
 
 
 def describe() -> str:
     """A text table of every conversion: name, formula, exact or not, accuracy, source."""
     lines = []
     for c in CONVERSIONS.values():
-        lines.append(f"{c.name}\n  {c.formula}\n  {'exact' if c.exact else 'approximate'}: {c.accuracy}\n"
-                     f"  source: {c.source}")
+        lines.append(
+            f"{c.name}\n  {c.formula}\n  {'exact' if c.exact else 'approximate'}: {c.accuracy}\n  source: {c.source}"
+        )
     return "\n".join(lines)

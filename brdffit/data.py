@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -99,11 +100,18 @@ class Measurements:
         back = np.minimum(delta, 360.0 - delta) < 90.0
         return np.where(back, -self.theta_o, self.theta_o)
 
-    def select(self, mask) -> "Measurements":
+    def select(self, mask) -> Measurements:
         """The samples where ``mask`` is true (metadata and source kept)."""
         mask = np.asarray(mask)
         pick = lambda a: None if a is None else a[mask]  # noqa: E731
         return Measurements(
-            self.theta_i[mask], self.phi_i[mask], self.theta_o[mask], self.phi_o[mask],
-            self.values[mask], pick(self.stderr), pick(self.weight), self.metadata, self.source,
+            self.theta_i[mask],
+            self.phi_i[mask],
+            self.theta_o[mask],
+            self.phi_o[mask],
+            self.values[mask],
+            pick(self.stderr),
+            pick(self.weight),
+            self.metadata,
+            self.source,
         )

@@ -11,29 +11,35 @@ data, the JSON results, PNG plots and the posterior report (``posterior/``).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
-from .fit import compare
+from .fitting import compare
 from .io import write_csv
 from .io._atomic import atomic_folder
 from .models import names
-from .posterior import posterior
 from .report import plot_fit_slices, write_json
 from .report.posterior_report import write_posterior_report
+from .sampling import posterior
 
 TRUTH_MODEL = "beckmann+beckmann"
 TRUTH = {"kd": 0.12, "ks": 0.6, "sigma_0": 0.08, "sigma_1": 0.35, "w_0": 0.4, "w_1": 0.6}
-DESIGN = {"theta_i": [0, 15, 30, 45, 60, 75], "theta_step": 5.0, "phi_step": 30.0, "theta_max": 80.0,
-          "retro_hole": 3.0}
+DESIGN = {"theta_i": [0, 15, 30, 45, 60, 75], "theta_step": 5.0, "phi_step": 30.0, "theta_max": 80.0, "retro_hole": 3.0}
 NOISE = {"relative": 0.02}
 MIXTURES = ("beckmann+beckmann", "ggx+ggx")
 POSTERIOR_WALKERS = 32
 POSTERIOR_STEPS = 6000
 
 
-def run_demo(out: Path, *, seed: int = 0, force: bool = False, say: Callable[[str], None] = print,
-             workers: int = 2, progress: bool = False):
+def run_demo(
+    out: Path,
+    *,
+    seed: int = 0,
+    force: bool = False,
+    say: Callable[[str], None] = print,
+    workers: int = 2,
+    progress: bool = False,
+):
     """Synthesize, fit every model, rank, and write the report folder ``out`` atomically."""
     import data_synth
 
@@ -44,26 +50,43 @@ def run_demo(out: Path, *, seed: int = 0, force: bool = False, say: Callable[[st
     design = data_synth.make_design("hemisphere", **DESIGN)
     measurements = data_synth.synthesize(TRUTH_MODEL, TRUTH, design, data_synth.Noise(**NOISE), seed=seed)
     models = list(names()) + list(MIXTURES)
-    say(f"demo: {len(measurements)} samples of {TRUTH_MODEL} {TRUTH} (hemisphere design, 2% noise, seed {seed});"
-        f" fitting {len(models)} models")
+    say(
+        f"demo: {len(measurements)} samples of {TRUTH_MODEL} {TRUTH} (hemisphere design, 2% noise, seed {seed});"
+        f" fitting {len(models)} models"
+    )
     comparison = compare(measurements, models, progress=say, workers=workers)
     best = comparison.best
-    say(f"demo: sampling the posterior of the best model, {best.model.name} "
-        f"({POSTERIOR_WALKERS} walkers × {POSTERIOR_STEPS} steps)")
-    post = posterior(measurements, best.model, fit=best, walkers=POSTERIOR_WALKERS, steps=POSTERIOR_STEPS,
-                     seed=seed, progress=progress)
+    say(
+        f"demo: sampling the posterior of the best model, {best.model.name} "
+        f"({POSTERIOR_WALKERS} walkers × {POSTERIOR_STEPS} steps)"
+    )
+    post = posterior(
+        measurements,
+        best.model,
+        fit=best,
+        walkers=POSTERIOR_WALKERS,
+        steps=POSTERIOR_STEPS,
+        seed=seed,
+        progress=progress,
+    )
     say(post.report())
     elapsed = time.perf_counter() - start
 
     with atomic_folder(out, overwrite=force) as staging:
         write_csv(measurements, staging / "measurements.csv")
-        write_json({"truth": {"model": TRUTH_MODEL, "params": TRUTH}, "seconds": elapsed, **comparison.to_dict()},
-                   staging / "ranking.json")
+        write_json(
+            {"truth": {"model": TRUTH_MODEL, "params": TRUTH}, "seconds": elapsed, **comparison.to_dict()},
+            staging / "ranking.json",
+        )
         for rank, result in enumerate(comparison.ranking, 1):
             write_json(result.to_dict(), staging / f"fit_{rank:02d}_{result.model.name}.json")
         best_three = comparison.ranking[:3]
-        plot_fit_slices(measurements.select(measurements.in_plane()), best_three, staging / "slices_best3.png",
-                        title="brdffit demo: the three best models over the in-plane data")
+        plot_fit_slices(
+            measurements.select(measurements.in_plane()),
+            best_three,
+            staging / "slices_best3.png",
+            title="brdffit demo: the three best models over the in-plane data",
+        )
         for rank, result in enumerate(best_three, 1):
             plot_fit_slices(measurements, [result], staging / f"slices_{rank}_{result.model.name}.png")
         write_posterior_report(post, measurements, staging / "posterior")

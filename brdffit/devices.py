@@ -18,6 +18,8 @@ from contextlib import contextmanager
 import jax
 import numpy as np
 
+from ._compat import jax_backends_started
+
 
 def cpu_cores() -> int:
     """The cores this process may run on (its affinity mask where the OS has one)."""
@@ -37,9 +39,7 @@ def use_cpu_cores(count: int | None = None) -> int:
     count = cpu_cores() if count is None else int(count)
     if count < 1:
         raise ValueError(f"the CPU device count must be ≥ 1, not {count}")
-    from jax._src import xla_bridge
-
-    if not xla_bridge.backends_are_initialized() and "device_count" not in os.environ.get("XLA_FLAGS", ""):
+    if not jax_backends_started() and "device_count" not in os.environ.get("XLA_FLAGS", ""):
         jax.config.update("jax_num_cpu_devices", count)
     return len(jax.devices("cpu"))
 
@@ -82,25 +82,25 @@ def one_core(enabled: bool = True):
 
     For short calls made one after another, as emcee's steps are, XLA
     splits each large fused loop over its CPU thread pool and runs the call
-    on a dispatch thread; on the 2-core machine waking those threads costs
-    more than the split saves, and they compete with the caller's own
-    Python.  Measured there with ``benchmarks/bench_posterior.py`` (32
-    walkers × 5,000 steps, 16 × 2,960 pairs a call): 12.0–12.7 s without,
-    6.1–7.6 s with, the same chain.  The gain shrinks as calls grow (a call
-    of 16 walkers × 5,925 values: 1.8–2.2 → 1.3–1.6 ms; × 19,712: 4.0–4.7 →
-    3.3–3.7 ms), is gone by 16 × 39,389 (7.3–8.3 against 7.6–8.6 ms), and
-    turns into a loss beyond (16 × 98,529: 14 ms without, 16–20 ms with).
-    So :func:`brdffit.posterior` pins only calls of up to
-    ``ONE_CORE_UP_TO`` (walker, value) pairs; ``BRDFFIT_ONE_CORE=0`` turns
-    it off.
+    on a dispatch thread; waking those threads costs more than the split
+    saves, and they compete with the caller's own Python.  The same chain
+    comes out either way.  The gain shrinks as calls grow and turns into a
+    loss for large ones, so :func:`brdffit.posterior` pins only calls of up
+    to ``ONE_CORE_UP_TO`` (walker, value) pairs; ``BRDFFIT_ONE_CORE=0`` turns
+    it off.  ``benchmarks/bench_posterior.py`` measures it (the performance
+    page; the threshold's measurements are in ``CHANGELOG.md``, 0.1.0).
 
     Nested or concurrent entries share one pinning; the outermost restores
     every thread's affinity, and gives threads started meanwhile the
     process's original one.  It does nothing when ``enabled`` is false, off
     Linux, on a GPU backend, or where the affinity cannot be set.
     """
-    if (not enabled or os.environ.get("BRDFFIT_ONE_CORE", "").strip() == "0" or jax.default_backend() != "cpu"
-            or not hasattr(os, "sched_setaffinity")):
+    if (
+        not enabled
+        or os.environ.get("BRDFFIT_ONE_CORE", "").strip() == "0"
+        or jax.default_backend() != "cpu"
+        or not hasattr(os, "sched_setaffinity")
+    ):
         yield
         return
     with _PINNING:

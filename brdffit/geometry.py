@@ -20,9 +20,7 @@ def direction(theta, phi):
     theta = jnp.asarray(theta)
     phi = jnp.asarray(phi)
     sin_theta = jnp.sin(theta)
-    return jnp.stack(
-        [sin_theta * jnp.cos(phi), sin_theta * jnp.sin(phi), jnp.cos(theta)], axis=-1
-    )
+    return jnp.stack([sin_theta * jnp.cos(phi), sin_theta * jnp.sin(phi), jnp.cos(theta)], axis=-1)
 
 
 def spherical_angles(vector):
@@ -125,3 +123,28 @@ def separation_degrees(theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
     """Angle between ωi and ωo in degrees (0 at retro-reflection), from angles in degrees."""
     cosine = np.sum(unit_vectors_degrees(theta_i, phi_i) * unit_vectors_degrees(theta_o, phi_o), axis=-1)
     return np.rad2deg(np.arccos(np.clip(cosine, -1.0, 1.0)))
+
+
+def half_difference(wi: np.ndarray, wo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x (..., 6), valid (...)) for direction pairs (numpy): x = (sin θh, 0, cos θh, d), valid = above the horizon.
+
+    d is ωi in the half-vector frame: rotated by −φh about N, then by −θh
+    about the binormal Y (Rusinkiewicz 1998; the NBRDF repository's
+    ``coords.io_to_hd``).
+    """
+    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
+    h = wi + wo
+    norm = np.linalg.norm(h, axis=-1, keepdims=True)
+    h = np.where(norm > 0, h / np.where(norm > 0, norm, 1.0), np.array([0.0, 0.0, 1.0]))
+    sin_h = np.hypot(h[..., 0], h[..., 1])
+    cos_h = h[..., 2]
+    # cos φh, sin φh of the half vector (φh = 0 at the pole)
+    safe = np.where(sin_h > 0, sin_h, 1.0)
+    cp, sp = np.where(sin_h > 0, h[..., 0] / safe, 1.0), np.where(sin_h > 0, h[..., 1] / safe, 0.0)
+    x1 = cp * wi[..., 0] + sp * wi[..., 1]  # rotate by −φh about z
+    y1 = -sp * wi[..., 0] + cp * wi[..., 1]
+    z1 = wi[..., 2]
+    dx = cos_h * x1 - sin_h * z1  # rotate by −θh about y
+    dz = sin_h * x1 + cos_h * z1
+    x = np.stack([sin_h, np.zeros_like(sin_h), cos_h, dx, y1, dz], axis=-1)
+    return x, valid

@@ -23,7 +23,7 @@ class ParamSpec:
     kind: str
     description: str
 
-    def renamed(self, name: str, default: float | None = None) -> "ParamSpec":
+    def renamed(self, name: str, default: float | None = None) -> ParamSpec:
         """A copy under another name (mixture components get ``_0``, ``_1``, …)."""
         return ParamSpec(
             name,
@@ -67,7 +67,7 @@ import jax.numpy as _jnp  # noqa: E402
 import numpy as _np  # noqa: E402
 
 
-def transform_for(spec: "ParamSpec", lower: float, upper: float) -> str:
+def transform_for(spec: ParamSpec, lower: float, upper: float) -> str:
     """The name of the transform for a parameter with these (possibly user) bounds."""
     if math.isinf(lower) and math.isinf(upper):
         return "identity"

@@ -6,8 +6,9 @@ Every design returns a :class:`Design`: angle arrays in degrees (θ from N,
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,7 @@ class Design:
     def __len__(self) -> int:
         return len(self.theta_i)
 
-    def limited(self, theta_max: float | None = None, retro_hole: float | None = None) -> "Design":
+    def limited(self, theta_max: float | None = None, retro_hole: float | None = None) -> Design:
         """Drop samples with θi or θo above ``theta_max`` and those where source and
         detector would collide: the angle between ωi and ωo below ``retro_hole`` degrees."""
         keep = np.ones(len(self), bool)
@@ -42,8 +43,7 @@ def _make(theta_i, phi_i, theta_o, phi_o, /, **description) -> Design:
     return Design(*arrays, description=description)
 
 
-def in_plane(theta_i: Sequence[float] = (0, 15, 30, 45, 60, 75), step: float = 1.0,
-             theta_max: float = 85.0) -> Design:
+def in_plane(theta_i: Sequence[float] = (0, 15, 30, 45, 60, 75), step: float = 1.0, theta_max: float = 85.0) -> Design:
     """In-plane scans: the light at (θi, φi = 0), the detector swept through the
     plane of incidence from θo = −θmax to +θmax in ``step`` degrees.
 
@@ -52,20 +52,41 @@ def in_plane(theta_i: Sequence[float] = (0, 15, 30, 45, 60, 75), step: float = 1
     """
     signed = np.arange(-theta_max, theta_max + 1e-9, step)
     ti, so = np.meshgrid(np.asarray(theta_i, float), signed, indexing="ij")
-    return _make(ti, 0.0, np.abs(so), np.where(so > 0, 180.0, 0.0),
-                 kind="in_plane", theta_i=list(map(float, theta_i)), step=step, theta_max=theta_max)
+    return _make(
+        ti,
+        0.0,
+        np.abs(so),
+        np.where(so > 0, 180.0, 0.0),
+        kind="in_plane",
+        theta_i=list(map(float, theta_i)),
+        step=step,
+        theta_max=theta_max,
+    )
 
 
-def hemisphere(theta_i: Sequence[float] = (0, 20, 40, 60, 75), theta_step: float = 5.0,
-               phi_step: float = 10.0, theta_max: float = 85.0) -> Design:
+def hemisphere(
+    theta_i: Sequence[float] = (0, 20, 40, 60, 75),
+    theta_step: float = 5.0,
+    phi_step: float = 10.0,
+    theta_max: float = 85.0,
+) -> Design:
     """Full-hemisphere grid: each θi (φi = 0) × θo in [0, θmax] × φo in [0, 360)."""
     theta_o = np.arange(0.0, theta_max + 1e-9, theta_step)
     phi_o = np.arange(0.0, 360.0 - 1e-9, phi_step)
     ti, to, po = np.meshgrid(np.asarray(theta_i, float), theta_o, phi_o, indexing="ij")
     # θo = 0 is one direction: keep a single azimuth there
     keep = (to > 0) | (po == 0)
-    return _make(ti[keep], 0.0, to[keep], po[keep], kind="hemisphere", theta_i=list(map(float, theta_i)),
-                 theta_step=theta_step, phi_step=phi_step, theta_max=theta_max)
+    return _make(
+        ti[keep],
+        0.0,
+        to[keep],
+        po[keep],
+        kind="hemisphere",
+        theta_i=list(map(float, theta_i)),
+        theta_step=theta_step,
+        phi_step=phi_step,
+        theta_max=theta_max,
+    )
 
 
 def _random_directions(rng, n, distribution):
@@ -103,17 +124,21 @@ def rusinkiewicz(n_theta_h: int = 45, n_theta_d: int = 45, n_phi_d: int = 90) ->
     th, td, pd = (np.deg2rad(a).ravel() for a in np.meshgrid(theta_h, theta_d, phi_d, indexing="ij"))
     d = np.stack([np.sin(td) * np.cos(pd), np.sin(td) * np.sin(pd), np.cos(td)], axis=-1)
     # ωi: d rotated by θh about Y (φh = 0); ωo its mirror about h
-    wi = np.stack([np.cos(th) * d[:, 0] + np.sin(th) * d[:, 2], d[:, 1],
-                   -np.sin(th) * d[:, 0] + np.cos(th) * d[:, 2]], axis=-1)
+    wi = np.stack(
+        [np.cos(th) * d[:, 0] + np.sin(th) * d[:, 2], d[:, 1], -np.sin(th) * d[:, 0] + np.cos(th) * d[:, 2]], axis=-1
+    )
     h = np.stack([np.sin(th), np.zeros_like(th), np.cos(th)], axis=-1)
     wo = 2.0 * np.sum(wi * h, axis=-1, keepdims=True) * h - wi
     keep = (wi[:, 2] > 1e-9) & (wo[:, 2] > 1e-9)
     wi, wo = wi[keep], wo[keep]
-    angles = lambda w: (np.rad2deg(np.arccos(np.clip(w[:, 2], -1, 1))),  # noqa: E731
-                        np.mod(np.rad2deg(np.arctan2(w[:, 1], w[:, 0])), 360.0))
+    angles = lambda w: (
+        np.rad2deg(np.arccos(np.clip(w[:, 2], -1, 1))),  # noqa: E731
+        np.mod(np.rad2deg(np.arctan2(w[:, 1], w[:, 0])), 360.0),
+    )
     (theta_i, phi_i), (theta_o, phi_o) = angles(wi), angles(wo)
-    return _make(theta_i, phi_i, theta_o, phi_o, kind="rusinkiewicz",
-                 n_theta_h=n_theta_h, n_theta_d=n_theta_d, n_phi_d=n_phi_d)
+    return _make(
+        theta_i, phi_i, theta_o, phi_o, kind="rusinkiewicz", n_theta_h=n_theta_h, n_theta_d=n_theta_d, n_phi_d=n_phi_d
+    )
 
 
 DESIGNS = {"in_plane": in_plane, "hemisphere": hemisphere, "random": random, "rusinkiewicz": rusinkiewicz}

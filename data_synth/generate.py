@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -16,9 +16,15 @@ from .noise import Noise
 GENERATOR = "data_synth"
 
 
-def synthesize(model: Model | str, params: Mapping[str, float], design: Design,
-               noise: Noise | None = None, seed: int = 0, channels: int = 1,
-               options: Mapping[str, object] | None = None) -> Measurements:
+def synthesize(
+    model: Model | str,
+    params: Mapping[str, float],
+    design: Design,
+    noise: Noise | None = None,
+    seed: int = 0,
+    channels: int = 1,
+    options: Mapping[str, object] | None = None,
+) -> Measurements:
     """Measurements of ``model`` with ``params`` over ``design`` with ``noise``.
 
     Deterministic: the same arguments give the same samples (and, written
@@ -47,8 +53,7 @@ def synthesize(model: Model | str, params: Mapping[str, float], design: Design,
         "seed": int(seed),
         "units": "BRDF in 1/sr; angles in degrees",
     }
-    return Measurements(design.theta_i, design.phi_i, design.theta_o, design.phi_o,
-                        measured, stderr, metadata=metadata)
+    return Measurements(design.theta_i, design.phi_i, design.theta_o, design.phi_o, measured, stderr, metadata=metadata)
 
 
 def truth(measurements: Measurements) -> tuple[Model, dict[str, float]]:

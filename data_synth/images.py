@@ -1,6 +1,6 @@
 """Synthetic image stacks: a flat sample with known parameter maps, photographed under several lights.
 
-The geometry and the pixel convention are brdffit's (:mod:`brdffit.images`):
+The geometry and the pixel convention are brdffit's (:mod:`brdffit.svbrdf`):
 a pixel is L = f_r(ωi, ωo) · E · cos θi.  The truth maps are written beside
 the images (``truth.exr``, named channels), so a fit of the stack can be
 checked texel by texel.
@@ -9,16 +9,16 @@ checked texel by texel.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 import brdffit
-from brdffit.images import Emitter, Stack, stack_geometry, write_exr
 from brdffit.io._atomic import atomic_folder
+from brdffit.svbrdf import Emitter, Stack, stack_geometry, write_exr
 
 
 def default_maps(height: int = 64, width: int = 64, channels: int = 1) -> dict[str, np.ndarray]:
@@ -32,8 +32,15 @@ def default_maps(height: int = 64, width: int = 64, channels: int = 1) -> dict[s
     ks = 0.4 + 0.4 * checks
     if channels == 1:
         return {"kd": kd, "ks": ks, "roughness": roughness}
-    return {"kd_r": kd, "kd_g": 0.8 * kd, "kd_b": 0.5 * kd + 0.02, "ks_r": ks, "ks_g": ks, "ks_b": ks,
-            "roughness": roughness}
+    return {
+        "kd_r": kd,
+        "kd_g": 0.8 * kd,
+        "kd_b": 0.5 * kd + 0.02,
+        "ks_r": ks,
+        "ks_g": ks,
+        "ks_b": ks,
+        "roughness": roughness,
+    }
 
 
 def default_lights(count: int = 12, max_theta: float = 75.0) -> list[Emitter]:
@@ -42,8 +49,12 @@ def default_lights(count: int = 12, max_theta: float = 75.0) -> list[Emitter]:
     phis = np.arange(count) * 137.508
     lights = []
     for theta, phi in zip(np.deg2rad(thetas), np.deg2rad(phis)):
-        lights.append(Emitter(direction=(math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi),
-                                         math.cos(theta)), strength=1.0))
+        lights.append(
+            Emitter(
+                direction=(math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), math.cos(theta)),
+                strength=1.0,
+            )
+        )
     return lights
 
 
@@ -69,18 +80,27 @@ def _model_maps(model: brdffit.models.Model, maps: Mapping[str, np.ndarray]) -> 
     return out
 
 
-def render_stack(model, maps: Mapping[str, np.ndarray], lights, camera: Emitter = DEFAULT_CAMERA,
-                 width: float = 64.0, relative_noise: float = 0.01, seed: int = 0):
+def render_stack(
+    model,
+    maps: Mapping[str, np.ndarray],
+    lights,
+    camera: Emitter = DEFAULT_CAMERA,
+    width: float = 64.0,
+    relative_noise: float = 0.01,
+    seed: int = 0,
+):
     """(n_lights, H, W, C) radiance of the sample, and the model's truth maps ({name: (H, W)})."""
     maps = _model_maps(model, maps)
     height, width_px = next(iter(maps.values())).shape
-    stack = Stack(Path("."), width, camera, tuple(Path(f"light_{k:02d}") for k in range(len(lights))),
-                  tuple(lights), {})
+    stack = Stack(
+        Path("."), width, camera, tuple(Path(f"light_{k:02d}") for k in range(len(lights))), tuple(lights), {}
+    )
     wi, wo, irradiance = stack_geometry(stack, height, width_px)
     flat = {name: plane.reshape(-1, 1) for name, plane in maps.items()}
     with jax.enable_x64(True):
-        brdf = np.asarray(jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in flat.items()}, jnp.asarray(wi),
-                                               jnp.asarray(wo)))
+        brdf = np.asarray(
+            jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in flat.items()}, jnp.asarray(wi), jnp.asarray(wo))
+        )
     brdf = brdf.reshape(*wi.shape[:2], model.channels)
     radiance = brdf * (irradiance * np.clip(wi[..., 2], 0.0, None))[..., None]
     if relative_noise:
@@ -94,10 +114,20 @@ def _vector(values) -> str:
     return "[" + ", ".join(f"{v:.9g}" for v in values) + "]"
 
 
-def write_stack(folder, model="beckmann", maps: Mapping[str, np.ndarray] | None = None, lights=None,
-                camera: Emitter = DEFAULT_CAMERA, width: float = 64.0, relative_noise: float = 0.01,
-                seed: int = 0, image_format: str = "exr", size: int = 64, channels: int = 1,
-                overwrite: bool = False) -> Path:
+def write_stack(
+    folder,
+    model="beckmann",
+    maps: Mapping[str, np.ndarray] | None = None,
+    lights=None,
+    camera: Emitter = DEFAULT_CAMERA,
+    width: float = 64.0,
+    relative_noise: float = 0.01,
+    seed: int = 0,
+    image_format: str = "exr",
+    size: int = 64,
+    channels: int = 1,
+    overwrite: bool = False,
+) -> Path:
     """Write a stack folder: images, ``stack.toml`` (with [noise] when noisy) and ``truth.exr``.
 
     Returns the path of ``stack.toml``.  PNG/TIFF images are scaled by the
@@ -116,8 +146,13 @@ def write_stack(folder, model="beckmann", maps: Mapping[str, np.ndarray] | None 
         images = np.clip(images / scale, 0.0, 1.0)
     folder = Path(folder)
     with atomic_folder(folder, overwrite=overwrite) as staging:
-        lines = [f"# synthetic stack: {model.name}, {len(lights)} lights, {relative_noise:g} relative noise, "
-                 f"seed {seed}", "[sample]", f"width = {width:g}", "", "[camera]"]
+        lines = [
+            f"# synthetic stack: {model.name}, {len(lights)} lights, {relative_noise:g} relative noise, seed {seed}",
+            "[sample]",
+            f"width = {width:g}",
+            "",
+            "[camera]",
+        ]
         if camera.position is not None:
             lines.append(f"position = {_vector(camera.position)}")
         else:
@@ -127,11 +162,16 @@ def write_stack(folder, model="beckmann", maps: Mapping[str, np.ndarray] | None 
         for k, (light, image) in enumerate(zip(lights, images)):
             name = f"light_{k:02d}.{image_format}"
             _write_image(staging / name, image, image_format)
-            key, vector = ("direction", light.direction) if light.direction is not None else ("position",
-                                                                                              light.position)
+            key, vector = (
+                ("direction", light.direction) if light.direction is not None else ("position", light.position)
+            )
             strength = "irradiance" if light.direction is not None else "intensity"
-            lines += ["", "[[image]]", f'file = "{name}"',
-                      f"light = {{ {key} = {_vector(vector)}, {strength} = {light.strength / scale:.9g} }}"]
+            lines += [
+                "",
+                "[[image]]",
+                f'file = "{name}"',
+                f"light = {{ {key} = {_vector(vector)}, {strength} = {light.strength / scale:.9g} }}",
+            ]
         (staging / "stack.toml").write_text("\n".join(lines) + "\n")
         write_exr(staging / "truth.exr", truth)
     return folder / "stack.toml"

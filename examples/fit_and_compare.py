@@ -16,8 +16,9 @@ out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
 
 # a rough metal measured in-plane: kd = 0, GGX α = 0.25, 2 % noise with stderr
 design = data_synth.make_design("in_plane", theta_i=[10, 30, 50, 70], step=2.0, theta_max=80.0, retro_hole=3.0)
-data = data_synth.synthesize("ggx", {"kd": 0.0, "ks": 0.9, "alpha": 0.25}, design,
-                             data_synth.Noise(relative=0.02), seed=7)
+data = data_synth.synthesize(
+    "ggx", {"kd": 0.0, "ks": 0.9, "alpha": 0.25}, design, data_synth.Noise(relative=0.02), seed=7
+)
 
 # one model, with its report; kd is driven to its bound and flagged as such
 result = brdffit.fit(data, "ggx")

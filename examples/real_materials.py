@@ -29,9 +29,11 @@ for name in ("starlink_chassis_brdf.csv", "starlink_solar_array_brdf.csv", "merl
     data = brdffit.read_instrument(here / name, "lumos")
     result = brdffit.fit(data, "ggx", throw=False)
     v, e = result.values, result.stderr
-    print(f"{name:32s} {len(data):4d} samples: α = {v['alpha']:.4f} ± {e['alpha']:.2g}, kd = {v['kd']:.4g}, "
-          f"ks = {v['ks']:.4g}, reduced χ² = {result.statistics['reduced_chi2']:.3g}"
-          + ("" if result.converged else "  (NOT CONVERGED)"))
+    print(
+        f"{name:32s} {len(data):4d} samples: α = {v['alpha']:.4f} ± {e['alpha']:.2g}, kd = {v['kd']:.4g}, "
+        f"ks = {v['ks']:.4g}, reduced χ² = {result.statistics['reduced_chi2']:.3g}"
+        + ("" if result.converged else "  (NOT CONVERGED)")
+    )
     brdffit.report.plot_fit_slices(data, [result], out / name.replace(".csv", "_fit.png"))
 
 design = data_synth.make_design("rusinkiewicz", n_theta_h=24, n_theta_d=12, n_phi_d=12, theta_max=80.0)
@@ -43,7 +45,11 @@ theirs = published.evaluate(paper, wi, wo)
 ti, to = np.deg2rad(data.theta_i)[:, None], np.deg2rad(data.theta_o)[:, None]
 ngan_l2 = lambda f: float(np.sum(((f - data.values) * np.cos(ti)) ** 2 * np.sin(ti) * np.sin(to)))  # noqa: E731
 print(f"\nmerl/blue-acrylic (NBRDF, {len(data)} samples), Cook–Torrance under Ngan's L2:")
-print(f"  brdffit   σ = {fit.values['sigma']:.4f} ± {fit.stderr['sigma']:.2g}, f0 = {fit.values['f0']:.3f}, "
-      f"Ngan L2 = {fit.statistics['ngan_l2']:.4g}")
-print(f"  Ngan 2005 σ = {paper.params['roughness']:.4f}, f0 = {paper.params['eta']:.3f}, Ngan L2 = {ngan_l2(theirs):.4g}")
+print(
+    f"  brdffit   σ = {fit.values['sigma']:.4f} ± {fit.stderr['sigma']:.2g}, f0 = {fit.values['f0']:.3f}, "
+    f"Ngan L2 = {fit.statistics['ngan_l2']:.4g}"
+)
+print(
+    f"  Ngan 2005 σ = {paper.params['roughness']:.4f}, f0 = {paper.params['eta']:.3f}, Ngan L2 = {ngan_l2(theirs):.4g}"
+)
 print(f"\nwrote {out}/*_fit.png")

@@ -62,15 +62,3 @@ def random_hemisphere(rng, n, max_theta_deg=89.0):
 
 
 ALL_MODELS = brdffit.models.names()
-
-
-def compare_published_module():
-    """``benchmarks/compare_published.py`` imported as a module (it is a script, not part of the package)."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "compare_published.py"
-    spec = importlib.util.spec_from_file_location("compare_published", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module

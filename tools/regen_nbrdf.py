@@ -129,13 +129,21 @@ def main(argv=None) -> int:
         collection, name = material.split("/")
         name = name.format(first=sorted(collections[collection])[0])
         value = reference_value(collections[collection][name], *angles)
-        points.append({"material": f"{collection}/{name}", "theta_i": angles[0], "phi_i": angles[1],
-                       "theta_o": angles[2], "phi_o": angles[3], "rgb": [float(v) for v in value]})
+        points.append(
+            {
+                "material": f"{collection}/{name}",
+                "theta_i": angles[0],
+                "phi_i": angles[1],
+                "theta_o": angles[2],
+                "phi_o": angles[3],
+                "rgb": [float(v) for v in value],
+            }
+        )
     reference = {
         "description": "NBRDF reference values (linear RGB BRDF, 1/sr) at a few directions in degrees",
         "provenance": "tools/regen_nbrdf.py: weights read with h5py from ../shared/data/nbrdf/*.zip (Sztrajman et "
-                      "al. 2021, asztr/Neural-BRDF, MIT); input built with the Rodrigues rotations of the original "
-                      "coords.io_to_hd; float64 forward pass",
+        "al. 2021, asztr/Neural-BRDF, MIT); input built with the Rodrigues rotations of the original "
+        "coords.io_to_hd; float64 forward pass",
         "points": points,
     }
     Path(args.reference).write_text(json.dumps(reference, indent=1) + "\n", encoding="utf-8")

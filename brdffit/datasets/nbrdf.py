@@ -21,17 +21,22 @@ of the same repository does the same).  Materials are named
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
+from ..geometry import half_difference as network_input  # the network's input: (sin θh, 0, cos θh, d)
+
 COLLECTIONS = ("merl", "rgl", "nielsen")
 _KEYS = ("W1", "b1", "W2", "b2", "W3", "b3")
-SOURCE = ("Sztrajman, Rainer, Ritschel & Weyrich 2021, 'Neural BRDF Representation and Importance Sampling', "
-          "Computer Graphics Forum 40(6); networks from asztr/Neural-BRDF data/ (MIT)")
+SOURCE = (
+    "Sztrajman, Rainer, Ritschel & Weyrich 2021, 'Neural BRDF Representation and Importance Sampling', "
+    "Computer Graphics Forum 40(6); networks from asztr/Neural-BRDF data/ (MIT)"
+)
 
 
 @lru_cache(maxsize=1)
@@ -46,8 +51,11 @@ def names(collection: str | None = None) -> list[str]:
     if collection is not None and collection not in COLLECTIONS:
         raise ValueError(f"unknown collection {collection!r}; collections: {', '.join(COLLECTIONS)}")
     archive = _archive()
-    return [f"{c}/{n}" for c in (COLLECTIONS if collection is None else (collection,))
-            for n in archive[f"{c}/names"].tolist()]
+    return [
+        f"{c}/{n}"
+        for c in (COLLECTIONS if collection is None else (collection,))
+        for n in archive[f"{c}/names"].tolist()
+    ]
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,37 +91,13 @@ class NBRDF:
         """f_r (n, 3) at angles in degrees (θ from N, φ from X towards Y)."""
         from ..geometry import directions_from_degrees
 
-        wi, wo = directions_from_degrees(*np.broadcast_arrays(*(np.asarray(a, float).ravel() for a in
-                                                                (theta_i, phi_i, theta_o, phi_o))))
+        wi, wo = directions_from_degrees(
+            *np.broadcast_arrays(*(np.asarray(a, float).ravel() for a in (theta_i, phi_i, theta_o, phi_o)))
+        )
         return self.brdf(wi, wo)
 
     def describe(self) -> dict[str, Any]:
         return {"material": self.name, "representation": "NBRDF 6-21-21-3 (exp − 1)", "source": SOURCE}
-
-
-def network_input(wi: np.ndarray, wo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(x (..., 6), valid (...)) for direction pairs: x = (sin θh, 0, cos θh, d), valid = above the horizon.
-
-    d is ωi in the half-vector frame: rotated by −φh about N, then by −θh
-    about the binormal Y (Rusinkiewicz 1998; the NBRDF repository's
-    ``coords.io_to_hd``).
-    """
-    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
-    h = wi + wo
-    norm = np.linalg.norm(h, axis=-1, keepdims=True)
-    h = np.where(norm > 0, h / np.where(norm > 0, norm, 1.0), np.array([0.0, 0.0, 1.0]))
-    sin_h = np.hypot(h[..., 0], h[..., 1])
-    cos_h = h[..., 2]
-    # cos φh, sin φh of the half vector (φh = 0 at the pole)
-    safe = np.where(sin_h > 0, sin_h, 1.0)
-    cp, sp = np.where(sin_h > 0, h[..., 0] / safe, 1.0), np.where(sin_h > 0, h[..., 1] / safe, 0.0)
-    x1 = cp * wi[..., 0] + sp * wi[..., 1]  # rotate by −φh about z
-    y1 = -sp * wi[..., 0] + cp * wi[..., 1]
-    z1 = wi[..., 2]
-    dx = cos_h * x1 - sin_h * z1  # rotate by −θh about y
-    dz = sin_h * x1 + cos_h * z1
-    x = np.stack([sin_h, np.zeros_like(sin_h), cos_h, dx, y1, dz], axis=-1)
-    return x, valid
 
 
 def load(name: str) -> NBRDF:
@@ -146,8 +130,17 @@ def _unknown(name: str) -> str:
     return f"unknown material {name!r}{hint}"
 
 
-def measure(material: NBRDF | str, theta_i, phi_i, theta_o, phi_o, *, noise=None, seed: int = 0,
-            design: Mapping[str, Any] | None = None):
+def measure(
+    material: NBRDF | str,
+    theta_i,
+    phi_i,
+    theta_o,
+    phi_o,
+    *,
+    noise=None,
+    seed: int = 0,
+    design: Mapping[str, Any] | None = None,
+):
     """A virtual gonioreflectometer over a real material: :class:`~brdffit.Measurements` (RGB).
 
     Angles in degrees.  ``noise`` is anything with ``apply(values, rng) ->
@@ -181,5 +174,13 @@ def measure(material: NBRDF | str, theta_i, phi_i, theta_o, phi_o, *, noise=None
 def synthesize_material(material: NBRDF | str, design, noise=None, seed: int = 0):
     """:func:`measure` over a design object (``theta_i``, ``phi_i``, ``theta_o``, ``phi_o`` in degrees and a
     ``description`` dict, e.g. :func:`data_synth.make_design`): ``brdffit synth --material``."""
-    return measure(material, design.theta_i, design.phi_i, design.theta_o, design.phi_o, noise=noise, seed=seed,
-                   design=getattr(design, "description", None))
+    return measure(
+        material,
+        design.theta_i,
+        design.phi_i,
+        design.theta_o,
+        design.phi_o,
+        noise=noise,
+        seed=seed,
+        design=getattr(design, "description", None),
+    )

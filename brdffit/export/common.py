@@ -47,8 +47,14 @@ class FittedMaterial:
         return self.model.option(name, default)
 
     def describe(self) -> dict:
-        return {"model": self.model.name, "channels": self.channels, "options": dict(self.model.options),
-                "params": dict(self.params), "file": self.source, "converged": self.converged}
+        return {
+            "model": self.model.name,
+            "channels": self.channels,
+            "options": dict(self.model.options),
+            "params": dict(self.params),
+            "file": self.source,
+            "converged": self.converged,
+        }
 
 
 def _number(value, where: str) -> float:
@@ -79,7 +85,7 @@ def from_dict(data: Mapping[str, Any], where: str = "fit", model: str | None = N
         raise ValueError(f"{where}: this is a fit of {data.get('model')!r}, not {model!r}")
     name = data.get("model")
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{where}: no \"model\" name (is this a brdffit fit JSON?)")
+        raise ValueError(f'{where}: no "model" name (is this a brdffit fit JSON?)')
     channels = data.get("channels", 1)
     if channels not in (1, 3):
         raise ValueError(f"{where}: channels must be 1 or 3, not {channels!r}")
@@ -92,7 +98,7 @@ def from_dict(data: Mapping[str, Any], where: str = "fit", model: str | None = N
         raise ValueError(f"{where}: {error}") from None
     params = data.get("params")
     if not isinstance(params, Mapping):
-        raise ValueError(f"{where}: no \"params\" object")  # noqa: TRY004 (bad input)
+        raise ValueError(f'{where}: no "params" object')  # noqa: TRY004 (bad input)
     missing = [n for n in fitted.param_names if n not in params]
     if missing:
         raise ValueError(f"{where}: the {fitted.name} fit is missing parameter(s) {', '.join(missing)}")
@@ -174,24 +180,35 @@ class ExportResult:
     def summary(self) -> str:
         """The terminal report: conversions used and the expected error."""
         m = self.metrics
-        lines = [f"{self.target}: {self.material.model.name} fit ({'exact' if self.exact else 'approximate'})",
-                 f"  construction: {self.construction}"]
+        lines = [
+            f"{self.target}: {self.material.model.name} fit ({'exact' if self.exact else 'approximate'})",
+            f"  construction: {self.construction}",
+        ]
         for c in self.conversions:
-            lines.append(f"  {c['parameter']}: {c['formula']}  [{'exact' if c['exact'] else 'approximate'}"
-                         f"{': ' + c['note'] if c.get('note') else ''}]")
+            lines.append(
+                f"  {c['parameter']}: {c['formula']}  [{'exact' if c['exact'] else 'approximate'}"
+                f"{': ' + c['note'] if c.get('note') else ''}]"
+            )
         if self.refit:
-            lines.append(f"  refit: {self.refit['target']} ({self.refit['status']}, {self.refit['starts']} starts, "
-                         f"{m['n_directions']} directions)")
-        lines.append(f"  expected error vs the fit: {100 * m['rel_rms']:.3g} % (cosine-weighted L2 of the radiance); "
-                     f"relative error over the lobe: max {100 * m['max_rel_lobe']:.3g} %, rms "
-                     f"{100 * m['rms_rel_lobe']:.3g} % ({m['n_lobe']} samples)")
+            lines.append(
+                f"  refit: {self.refit['target']} ({self.refit['status']}, {self.refit['starts']} starts, "
+                f"{m['n_directions']} directions)"
+            )
+        lines.append(
+            f"  expected error vs the fit: {100 * m['rel_rms']:.3g} % (cosine-weighted L2 of the radiance); "
+            f"relative error over the lobe: max {100 * m['max_rel_lobe']:.3g} %, rms "
+            f"{100 * m['rms_rel_lobe']:.3g} % ({m['n_lobe']} samples)"
+        )
         albedo = m.get("albedo")
         if albedo:
             picks = sorted({0, len(albedo["theta_i"]) // 2, len(albedo["theta_i"]) - 1})
-            lines.append("  directional albedo fit → export at θi = "
-                         + ", ".join(f"{albedo['theta_i'][k]:g}°: {albedo['source'][k]:.4g} → {albedo['target'][k]:.4g}"
-                                     for k in picks)
-                         + f" (largest difference {100 * albedo['max_rel']:.3g} %)")
+            lines.append(
+                "  directional albedo fit → export at θi = "
+                + ", ".join(
+                    f"{albedo['theta_i'][k]:g}°: {albedo['source'][k]:.4g} → {albedo['target'][k]:.4g}" for k in picks
+                )
+                + f" (largest difference {100 * albedo['max_rel']:.3g} %)"
+            )
         for note in self.notes:
             lines.append(f"  note: {note}")
         return "\n".join(lines)

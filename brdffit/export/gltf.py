@@ -112,8 +112,9 @@ class GltfModel(rf.Target):
         h = half_vector(wi_local, wo_local)
         cos_i = clamp_cosine(wi[..., 2])
         cos_o = clamp_cosine(wo[..., 2])
-        g = smith_g2(ggx_aniso_lambda(wi_local, alpha_t, alpha_b), ggx_aniso_lambda(wo_local, alpha_t, alpha_b),
-                     masking)
+        g = smith_g2(
+            ggx_aniso_lambda(wi_local, alpha_t, alpha_b), ggx_aniso_lambda(wo_local, alpha_t, alpha_b), masking
+        )
         lobe = (ggx_aniso_ndf(h, alpha_t, alpha_b) * g / (4.0 * cos_i * cos_o))[..., None]
         s5 = rf.schlick_weight(wi, wo)[..., None]
         fresnel_metal = c + (1.0 - c) * s5
@@ -129,16 +130,20 @@ class GltfModel(rf.Target):
 
 # -- from a fit --------------------------------------------------------------------------
 
+
 def _check(material: FittedMaterial, collapse: bool) -> None:
     if material.model.is_mixture and not collapse:
-        raise ValueError(f"no export path to gltf for the mixture {material.model.name}: glTF 2.0's material has one "
-                         "specular lobe (use --collapse to refit a single lobe, or --to mitsuba/materialx)")
+        raise ValueError(
+            f"no export path to gltf for the mixture {material.model.name}: glTF 2.0's material has one "
+            "specular lobe (use --collapse to refit a single lobe, or --to mitsuba/materialx)"
+        )
 
 
 def _anisotropy_frame(material: FittedMaterial) -> tuple[bool, float, tuple[float, float]]:
     """(anisotropic?, anisotropyRotation, (σ along it, σ across)) from the fit's lobes."""
-    widths = [equivalent_beckmann_sigma(lobe.name, material.lobe_params(k))
-              for k, lobe in enumerate(material.model.lobes)]
+    widths = [
+        equivalent_beckmann_sigma(lobe.name, material.lobe_params(k)) for k, lobe in enumerate(material.model.lobes)
+    ]
     sx = float(np.exp(np.mean([np.log(w[0]) for w in widths])))
     sy = float(np.exp(np.mean([np.log(w[1]) for w in widths])))
     if not any(lobe.name in ANISOTROPIC for lobe in material.model.lobes):
@@ -219,15 +224,17 @@ def exact_values(material: FittedMaterial) -> dict | None:
     return values
 
 
-def plan(material: FittedMaterial, extensions: str = "auto", collapse: bool = False,
-         directions: rf.Directions | None = None) -> ExportResult:
+def plan(
+    material: FittedMaterial, extensions: str = "auto", collapse: bool = False, directions: rf.Directions | None = None
+) -> ExportResult:
     """The glTF export of ``material``: refit of the metallic-roughness model, document, metadata."""
     if extensions not in EXTENSIONS:
         raise ValueError(f"extensions must be one of {', '.join(EXTENSIONS)}, not {extensions!r}")
     _check(material, collapse)
     anisotropic, rotation, widths = _anisotropy_frame(material)
-    lobe_widths = [equivalent_beckmann_sigma(lobe.name, material.lobe_params(k))
-                   for k, lobe in enumerate(material.model.lobes)]
+    lobe_widths = [
+        equivalent_beckmann_sigma(lobe.name, material.lobe_params(k)) for k, lobe in enumerate(material.model.lobes)
+    ]
     dirs = directions or rf.directions(lobe_widths, anisotropic)
     exact = exact_values(material) if extensions != "none" else None
     if exact is not None:
@@ -239,56 +246,110 @@ def plan(material: FittedMaterial, extensions: str = "auto", collapse: bool = Fa
         variants = {"none": ("core",), "specular": ("specular",), "auto": ("core", "specular")}[extensions]
         results = {}
         for variant in variants:
-            candidate = GltfModel(channels=material.channels, specular=variant == "specular",
-                                  anisotropic=anisotropic, rotation=rotation)
-            results[variant] = rf.refit(candidate, material.model, material.params, dirs,
-                                        _starts(candidate, material, widths))
+            candidate = GltfModel(
+                channels=material.channels, specular=variant == "specular", anisotropic=anisotropic, rotation=rotation
+            )
+            results[variant] = rf.refit(
+                candidate, material.model, material.params, dirs, _starts(candidate, material, widths)
+            )
         best = results[_choose(extensions, results)]
         values, target, metrics = best.values, best.target, best.metrics
-        refit_info = {"target": target.label, "status": best.status, "starts": best.starts, "values": values,
-                      "candidates": {k: {"target": r.target.label, "rel_rms": r.metrics["rel_rms"]}
-                                     for k, r in results.items()}}
-    viewer = GltfModel(channels=target.channels, specular=target.specular, anisotropic=target.anisotropic,
-                       rotation=target.rotation, masking="correlated")
+        refit_info = {
+            "target": target.label,
+            "status": best.status,
+            "starts": best.starts,
+            "values": values,
+            "candidates": {k: {"target": r.target.label, "rel_rms": r.metrics["rel_rms"]} for k, r in results.items()},
+        }
+    viewer = GltfModel(
+        channels=target.channels,
+        specular=target.specular,
+        anisotropic=target.anisotropic,
+        rotation=target.rotation,
+        masking="correlated",
+    )
     viewer_metrics = rf.compare(viewer, values, material.model, material.params, dirs)
-    notes = [(f"with the height-correlated V of the glTF-Sample-Viewer and Filament (instead of appendix B's "
-              f"separable one) the error is {100 * viewer_metrics['rel_rms']:.3g} % (cosine-weighted L2)")]
+    notes = [
+        (
+            f"with the height-correlated V of the glTF-Sample-Viewer and Filament (instead of appendix B's "
+            f"separable one) the error is {100 * viewer_metrics['rel_rms']:.3g} % (cosine-weighted L2)"
+        )
+    ]
     if max(widths) > 1.0:
         notes.append(f"the fit's roughness (σ or α up to {max(widths):.3g}) exceeds glTF's α = roughness² ≤ 1")
     if material.model.is_mixture:
         notes.append(f"{material.model.name} collapsed into glTF's single specular lobe")
     if anisotropic:
-        notes.append("anisotropy is relative to the mesh tangent, which must follow brdffit's X "
-                     f"(anisotropyRotation = {rotation:.4g} rad)")
+        notes.append(
+            "anisotropy is relative to the mesh tangent, which must follow brdffit's X "
+            f"(anisotropyRotation = {rotation:.4g} rad)"
+        )
     if target.specular:
         core = GltfModel(channels=target.channels, anisotropic=target.anisotropic, rotation=target.rotation)
         fallback = rf.compare(core, values, material.model, material.params, dirs)
         notes.append(f"a viewer without {SPECULAR} renders the core material: error {100 * fallback['rel_rms']:.3g} %")
-    conversions = [conversion("roughness", "alpha = roughness²", True, "glTF 2.0 appendix B; Burley 2012",
-                              "the GGX distribution itself is identical")]
+    conversions = [
+        conversion(
+            "roughness",
+            "alpha = roughness²",
+            True,
+            "glTF 2.0 appendix B; Burley 2012",
+            "the GGX distribution itself is identical",
+        )
+    ]
     if exact is not None:
         conversions += [
-            conversion("specularColorFactor", "25, so f0 = min(0.04·25, 1) = 1 and F_d = specularFactor at every angle",
-                       True, f"{SPECULAR} (fresnel_mix with f0_color)"),
+            conversion(
+                "specularColorFactor",
+                "25, so f0 = min(0.04·25, 1) = 1 and F_d = specularFactor at every angle",
+                True,
+                f"{SPECULAR} (fresnel_mix with f0_color)",
+            ),
             conversion("specularFactor", "specularFactor = ks", True, f"{SPECULAR}"),
-            conversion("baseColorFactor", "baseColor = kd / (1 − ks), metallic = 0", True,
-                       "glTF appendix B: the diffuse term is (1 − max F_d)·baseColor/π"),
+            conversion(
+                "baseColorFactor",
+                "baseColor = kd / (1 − ks), metallic = 0",
+                True,
+                "glTF appendix B: the diffuse term is (1 − max F_d)·baseColor/π",
+            ),
         ]
     else:
-        conversions.append(conversion(
-            "baseColor, metallic, roughness" + (", specular, specularColor" if target.specular else ""),
-            f"refitted: {target.label}", False, "least-squares refit over the hemisphere (brdffit.export.refit)",
-            "glTF's Fresnel (0.04 … 1 for dielectrics, baseColor … 1 for metals) has no counterpart in kd/π + ks·S"))
+        conversions.append(
+            conversion(
+                "baseColor, metallic, roughness" + (", specular, specularColor" if target.specular else ""),
+                f"refitted: {target.label}",
+                False,
+                "least-squares refit over the hemisphere (brdffit.export.refit)",
+                "glTF's Fresnel (0.04 … 1 for dielectrics, baseColor … 1 for metals) has no counterpart in kd/π + ks·S",
+            )
+        )
     if anisotropic:
-        conversions.append(conversion("anisotropyStrength", "alpha_t = mix(roughness², 1, strength²), "
-                                      "alpha_b = roughness²", True, "KHR_materials_anisotropy",
-                                      "the strength itself is refitted"))
-    return ExportResult("gltf", material, None, target.label, exact is not None, tuple(conversions), metrics,
-                        refit_info, tuple(notes), {"renderer_values": values, "_target": target})
+        conversions.append(
+            conversion(
+                "anisotropyStrength",
+                "alpha_t = mix(roughness², 1, strength²), alpha_b = roughness²",
+                True,
+                "KHR_materials_anisotropy",
+                "the strength itself is refitted",
+            )
+        )
+    return ExportResult(
+        "gltf",
+        material,
+        None,
+        target.label,
+        exact is not None,
+        tuple(conversions),
+        metrics,
+        refit_info,
+        tuple(notes),
+        {"renderer_values": values, "_target": target},
+    )
 
 
-def material_json(target: GltfModel, values: dict, name: str, metadata: dict | None,
-                  textures: dict[str, int] | None = None) -> tuple[dict, list[str]]:
+def material_json(
+    target: GltfModel, values: dict, name: str, metadata: dict | None, textures: dict[str, int] | None = None
+) -> tuple[dict, list[str]]:
     """A glTF material object (and the extensions it uses) from refitted values.
 
     ``textures`` maps ``"baseColor"`` / ``"metallicRoughness"`` to texture
@@ -298,23 +359,34 @@ def material_json(target: GltfModel, values: dict, name: str, metadata: dict | N
         color = [values[n] for n in target.channel_names("base_color")]
         if len(color) == 1:
             color = color * 3
-        pbr: dict = {"baseColorFactor": [*map(float, color), 1.0], "metallicFactor": float(values["metallic"]),
-                     "roughnessFactor": float(values["roughness"])}
+        pbr: dict = {
+            "baseColorFactor": [*map(float, color), 1.0],
+            "metallicFactor": float(values["metallic"]),
+            "roughnessFactor": float(values["roughness"]),
+        }
     else:
-        pbr = {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 1.0, "roughnessFactor": 1.0,
-               "baseColorTexture": {"index": textures["baseColor"]},
-               "metallicRoughnessTexture": {"index": textures["metallicRoughness"]}}
+        pbr = {
+            "baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+            "metallicFactor": 1.0,
+            "roughnessFactor": 1.0,
+            "baseColorTexture": {"index": textures["baseColor"]},
+            "metallicRoughnessTexture": {"index": textures["metallicRoughness"]},
+        }
     material = {"name": name, "pbrMetallicRoughness": pbr}
     extensions = {}
     if target.specular:
         specular_color = [values[n] for n in target.channel_names("specular_color")]
         if len(specular_color) == 1:
             specular_color = specular_color * 3
-        extensions[SPECULAR] = {"specularFactor": float(values["specular"]),
-                                "specularColorFactor": [float(v) for v in specular_color]}
+        extensions[SPECULAR] = {
+            "specularFactor": float(values["specular"]),
+            "specularColorFactor": [float(v) for v in specular_color],
+        }
     if target.anisotropic:
-        extensions[ANISOTROPY] = {"anisotropyStrength": float(values["anisotropy"]),
-                                  "anisotropyRotation": float(target.rotation)}
+        extensions[ANISOTROPY] = {
+            "anisotropyStrength": float(values["anisotropy"]),
+            "anisotropyRotation": float(target.rotation),
+        }
     if extensions:
         material["extensions"] = extensions
     if metadata is not None:
@@ -325,8 +397,9 @@ def material_json(target: GltfModel, values: dict, name: str, metadata: dict | N
 def document(result: ExportResult, name: str | None = None) -> dict:
     """The glTF 2.0 JSON document: asset, extensionsUsed and one material (metadata in its extras)."""
     target = result.extra["_target"]
-    material, used = material_json(target, result.extra["renderer_values"], name or result.material.name,
-                                   result.metadata())
+    material, used = material_json(
+        target, result.extra["renderer_values"], name or result.material.name, result.metadata()
+    )
     doc: dict = {"asset": {"version": "2.0", "generator": f"brdffit {__version__}"}}
     if used:
         doc["extensionsUsed"] = used

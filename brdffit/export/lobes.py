@@ -37,8 +37,9 @@ def map_lobes(material: FittedMaterial, rule: Callable[[str, str], tuple[rf.Lobe
     out = []
     for k, lobe in enumerate(material.model.lobes):
         target, exact = rule(lobe.name, masking)
-        out.append(LobeMapping(k, lobe.name, target, exact, equivalent_beckmann_sigma(lobe.name,
-                                                                                        material.lobe_params(k))))
+        out.append(
+            LobeMapping(k, lobe.name, target, exact, equivalent_beckmann_sigma(lobe.name, material.lobe_params(k)))
+        )
     return out
 
 
@@ -71,7 +72,7 @@ def refit_starts(values: dict[str, float], mappings: list[LobeMapping]) -> list[
     for factor in (0.6, 1.6):
         start = dict(values)
         for m in mappings:
-            for key in ([f"alpha_x_{m.index}", f"alpha_y_{m.index}"] if m.lobe.anisotropic else [f"alpha_{m.index}"]):
+            for key in [f"alpha_x_{m.index}", f"alpha_y_{m.index}"] if m.lobe.anisotropic else [f"alpha_{m.index}"]:
                 start[key] = values[key] * factor
         starts.append(start)
     if any(m.lobe.anisotropic for m in mappings):
@@ -100,8 +101,9 @@ class LobeSumFit:
     directions: rf.Directions
 
 
-def fit_lobe_sum(material: FittedMaterial, mappings: list[LobeMapping], max_alpha: float,
-                 directions: rf.Directions | None = None) -> LobeSumFit:
+def fit_lobe_sum(
+    material: FittedMaterial, mappings: list[LobeMapping], max_alpha: float, directions: rf.Directions | None = None
+) -> LobeSumFit:
     """Copy the fit where every lobe maps exactly; refit the renderer's lobe sum otherwise."""
     target = rf.LobeSum(channels=material.channels, lobes=tuple(m.lobe for m in mappings), max_alpha=max_alpha)
     anisotropic = any(m.lobe.anisotropic or m.source in ANISOTROPIC for m in mappings)
@@ -109,39 +111,60 @@ def fit_lobe_sum(material: FittedMaterial, mappings: list[LobeMapping], max_alph
     values = direct_values(material, mappings, target)
     exact = all(m.exact for m in mappings)
     if exact:
-        return LobeSumFit(target, values, True, rf.compare(target, values, material.model, material.params, dirs),
-                          None, dirs)
+        return LobeSumFit(
+            target, values, True, rf.compare(target, values, material.model, material.params, dirs), None, dirs
+        )
     result = rf.refit(target, material.model, material.params, dirs, refit_starts(values, mappings))
-    refit_info = {"target": target.label, "status": result.status, "starts": result.starts,
-                  "values": result.values}
+    refit_info = {"target": target.label, "status": result.status, "starts": result.starts, "values": result.values}
     return LobeSumFit(target, result.values, False, result.metrics, refit_info, dirs)
 
 
-def lobe_conversions(material: FittedMaterial, mappings: list[LobeMapping], fit: LobeSumFit,
-                     renderer: str) -> list[dict]:
+def lobe_conversions(
+    material: FittedMaterial, mappings: list[LobeMapping], fit: LobeSumFit, renderer: str
+) -> list[dict]:
     """The ``conversions`` entries of a lobe-sum export (what was copied, what refitted)."""
-    out = [conversion("kd", "diffuse albedo kd (f = kd/π) " + ("copied" if fit.exact else "refitted with the lobes"),
-                      fit.exact, "brdffit model definition")]
+    out = [
+        conversion(
+            "kd",
+            "diffuse albedo kd (f = kd/π) " + ("copied" if fit.exact else "refitted with the lobes"),
+            fit.exact,
+            "brdffit model definition",
+        )
+    ]
     suffix = lambda k: f"_{k}" if material.model.is_mixture else ""
     for m in mappings:
         k = m.index
         if m.exact:
-            shape = {"beckmann": "alpha = sigma", "ggx": "alpha = alpha",
-                     "ggx_aniso": "alpha_u = alpha_x, alpha_v = alpha_y"}[m.source]
-            out.append(conversion(f"lobe {k} ({m.source})", f"{renderer} {m.lobe.distribution}: {shape}, "
-                                  f"reflectance = ks{'·w' + suffix(k) if material.model.is_mixture else ''}",
-                                  True, "Walter et al. 2007 (Beckmann α = rms slope σ); identical D and G"))
+            shape = {
+                "beckmann": "alpha = sigma",
+                "ggx": "alpha = alpha",
+                "ggx_aniso": "alpha_u = alpha_x, alpha_v = alpha_y",
+            }[m.source]
+            out.append(
+                conversion(
+                    f"lobe {k} ({m.source})",
+                    f"{renderer} {m.lobe.distribution}: {shape}, "
+                    f"reflectance = ks{'·w' + suffix(k) if material.model.is_mixture else ''}",
+                    True,
+                    "Walter et al. 2007 (Beckmann α = rms slope σ); identical D and G",
+                )
+            )
         else:
-            out.append(conversion(f"lobe {k} ({m.source})", f"refitted as {m.lobe.label}", False,
-                                  "least-squares refit over the hemisphere (brdffit.export.refit)",
-                                  _why_refit(m)))
+            out.append(
+                conversion(
+                    f"lobe {k} ({m.source})",
+                    f"refitted as {m.lobe.label}",
+                    False,
+                    "least-squares refit over the hemisphere (brdffit.export.refit)",
+                    _why_refit(m),
+                )
+            )
     return out
 
 
 def _why_refit(m: LobeMapping) -> str:
     if m.source in ("beckmann", "ggx", "ggx_aniso"):
-        return (f"the fit's masking or family differs from the renderer's {m.lobe.masking} "
-                f"{m.lobe.distribution} lobe")
+        return f"the fit's masking or family differs from the renderer's {m.lobe.masking} {m.lobe.distribution} lobe"
     reasons = {
         "phong": "Phong's lobe is not a microfacet lobe (no exact roughness)",
         "blinn_phong": "Blinn–Phong n ≈ 2/σ² − 2 is approximate, and its implicit G differs",

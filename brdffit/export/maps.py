@@ -103,8 +103,9 @@ def read_maps(folder) -> ParameterMaps:
         raise ValueError(f"{exr}: {spec.width}×{spec.height} pixels, maps.json says {width}×{height}")
     missing = [n for n in model.param_names if n not in names]
     if missing:
-        raise ValueError(f"{exr}: no channel for parameter(s) {', '.join(missing)} of {model.name} "
-                         f"(channels: {', '.join(names)})")
+        raise ValueError(
+            f"{exr}: no channel for parameter(s) {', '.join(missing)} of {model.name} (channels: {', '.join(names)})"
+        )
     values = {n: pixels[..., names.index(n)] for n in model.param_names}
     status = pixels[..., names.index("status")] if "status" in names else None
     return ParameterMaps(folder, model, width, height, values, status)
@@ -137,12 +138,17 @@ def refit_maps(maps: ParameterMaps, chunk: int = 256) -> dict:
     defaults = model.defaults()
     clean = {n: np.where(finite, v, defaults[n]) for n, v in flat.items()}
     shape = {p: clean[p] for p in lobe.param_names}
-    # per texel (a few µs each): the start roughness and the grading of the shared directions
-    widths = np.array([equivalent_beckmann_sigma(lobe.name, {p: float(shape[p][t]) for p in lobe.param_names})
-                       for t in range(len(finite))])
+    # per texel: the start roughness and the grading of the shared directions
+    widths = np.array(
+        [
+            equivalent_beckmann_sigma(lobe.name, {p: float(shape[p][t]) for p in lobe.param_names})
+            for t in range(len(finite))
+        ]
+    )
     alpha = np.sqrt(np.prod(np.clip(widths, 1e-3, None), axis=-1))
-    dirs = rf.directions([(float(np.min(widths)), float(np.min(widths))), (float(np.max(widths)),) * 2],
-                         **TEXEL_DIRECTIONS)
+    dirs = rf.directions(
+        [(float(np.min(widths)), float(np.min(widths))), (float(np.max(widths)),) * 2], **TEXEL_DIRECTIONS
+    )
     target = GltfModel(channels=model.channels)
     stems = [""] if model.channels == 1 else ["_r", "_g", "_b"]
     kd = np.stack([clean[f"kd{s}"] for s in stems], axis=-1)
@@ -164,8 +170,13 @@ def refit_maps(maps: ParameterMaps, chunk: int = 256) -> dict:
     if lobe.name in ANISOTROPIC:
         summary["note"] = "anisotropy dropped: the texture set is glTF's core (isotropic) material"
     grid = {n: v.reshape(maps.height, maps.width) for n, v in values.items()}
-    return {"values": grid, "error": error.reshape(maps.height, maps.width),
-            "finite": finite.reshape(maps.height, maps.width), "summary": summary, "target": target}
+    return {
+        "values": grid,
+        "error": error.reshape(maps.height, maps.width),
+        "finite": finite.reshape(maps.height, maps.width),
+        "summary": summary,
+        "target": target,
+    }
 
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
@@ -201,10 +212,14 @@ def _texture_document(target: GltfModel, name: str, metadata: dict, prefix: str)
     return {
         "asset": {"version": "2.0", "generator": f"brdffit {__version__}"},
         "materials": [material],
-        "textures": [{"sampler": 0, "source": 0, "name": "baseColor"},
-                     {"sampler": 0, "source": 1, "name": "metallicRoughness"}],
-        "images": [{"uri": f"{prefix}baseColor.png", "mimeType": "image/png"},
-                   {"uri": f"{prefix}metallicRoughness.png", "mimeType": "image/png"}],
+        "textures": [
+            {"sampler": 0, "source": 0, "name": "baseColor"},
+            {"sampler": 0, "source": 1, "name": "metallicRoughness"},
+        ],
+        "images": [
+            {"uri": f"{prefix}baseColor.png", "mimeType": "image/png"},
+            {"uri": f"{prefix}metallicRoughness.png", "mimeType": "image/png"},
+        ],
         "samplers": [{"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}],
     }
 
@@ -240,19 +255,31 @@ def export_maps(maps: ParameterMaps, out, overwrite: bool = False, name: str | N
     color = np.stack([values[n] for n in (color_names if len(color_names) == 3 else color_names * 3)], axis=-1)
     metal_rough = np.stack([np.ones_like(values["metallic"]), values["roughness"], values["metallic"]], axis=-1)
     metadata = {
-        "generator": f"brdffit {__version__}", "target": "gltf", "source_maps": str(maps.folder),
-        "fit": {"model": maps.model.name, "channels": maps.model.channels, "options": dict(maps.model.options),
-                "width": maps.width, "height": maps.height},
+        "generator": f"brdffit {__version__}",
+        "target": "gltf",
+        "source_maps": str(maps.folder),
+        "fit": {
+            "model": maps.model.name,
+            "channels": maps.model.channels,
+            "options": dict(maps.model.options),
+            "width": maps.width,
+            "height": maps.height,
+        },
         "construction": f"per-texel refit of {target.label} (textures: baseColor sRGB, metallicRoughness G = "
-                        "roughness, B = metallic)",
+        "roughness, B = metallic)",
         "exact": False,
-        "conversions": [{"parameter": "roughness", "formula": "alpha = roughness²", "exact": True,
-                         "source": "glTF 2.0 appendix B"},
-                        {"parameter": "baseColor, metallic, roughness", "formula": "refitted per texel",
-                         "exact": False, "source": "brdffit.export.refit.refit_batch"}],
+        "conversions": [
+            {"parameter": "roughness", "formula": "alpha = roughness²", "exact": True, "source": "glTF 2.0 appendix B"},
+            {
+                "parameter": "baseColor, metallic, roughness",
+                "formula": "refitted per texel",
+                "exact": False,
+                "source": "brdffit.export.refit.refit_batch",
+            },
+        ],
         "expected_error": result["summary"],
         "quantisation": "8-bit PNG: roughness and metallic to ±1/510, base colour in sRGB steps; the .exr copies "
-                        "are exact float32",
+        "are exact float32",
     }
     if not as_file:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -264,8 +291,9 @@ def export_maps(maps: ParameterMaps, out, overwrite: bool = False, name: str | N
         _write_image(staging / f"{prefix}metallicRoughness.exr", metal_rough, False, ("R", "G", "B"))
         _write_image(staging / f"{prefix}refit_error.exr", result["error"][..., None], False, ("Y",))
         document = _texture_document(target, name or maps.folder.name or "material", metadata, prefix)
-        (staging / gltf_name).write_text(json.dumps(_clean(document), indent=2, ensure_ascii=False,
-                                                    allow_nan=False) + "\n", encoding="utf-8")
+        (staging / gltf_name).write_text(
+            json.dumps(_clean(document), indent=2, ensure_ascii=False, allow_nan=False) + "\n", encoding="utf-8"
+        )
         if as_file:
             for t in targets:
                 os.replace(staging / t.name, t)
@@ -283,23 +311,30 @@ def export_maps(maps: ParameterMaps, out, overwrite: bool = False, name: str | N
 
 def summary_text(summary: dict, out) -> str:
     """The terminal report of a texture-set export."""
-    lines = [(f"gltf texture set: {summary['texels_refitted']} of {summary['texels']} texels refitted with glTF's "
-              f"core metallic-roughness model ({summary['directions']} directions each)"),
-             ("  roughness: alpha = roughness² [exact]; baseColor, metallic, roughness: refitted per texel "
-              "[approximate]"),
-             (f"  expected error vs the fit (cosine-weighted L2 of the radiance): median "
-              f"{100 * summary['rel_rms_median']:.3g} %, 95th percentile {100 * summary['rel_rms_p95']:.3g} %, "
-              f"max {100 * summary['rel_rms_max']:.3g} % (map: refit_error.exr)")]
+    lines = [
+        (
+            f"gltf texture set: {summary['texels_refitted']} of {summary['texels']} texels refitted with glTF's "
+            f"core metallic-roughness model ({summary['directions']} directions each)"
+        ),
+        ("  roughness: alpha = roughness² [exact]; baseColor, metallic, roughness: refitted per texel [approximate]"),
+        (
+            f"  expected error vs the fit (cosine-weighted L2 of the radiance): median "
+            f"{100 * summary['rel_rms_median']:.3g} %, 95th percentile {100 * summary['rel_rms_p95']:.3g} %, "
+            f"max {100 * summary['rel_rms_max']:.3g} % (map: refit_error.exr)"
+        ),
+    ]
     if summary["texels_not_finite"]:
-        lines.append(f"  note: {summary['texels_not_finite']} texels without finite parameters got the model's "
-                     "defaults")
+        lines.append(
+            f"  note: {summary['texels_not_finite']} texels without finite parameters got the model's defaults"
+        )
     if summary["texels_fit_not_converged"]:
-        lines.append(f"  note: {summary['texels_fit_not_converged']} texels had not converged in the fit "
-                     "(status ≠ 0); exported as fitted")
+        lines.append(
+            f"  note: {summary['texels_fit_not_converged']} texels had not converged in the fit "
+            "(status ≠ 0); exported as fitted"
+        )
     if summary["texels_refit_not_converged"]:
         lines.append(f"  note: {summary['texels_refit_not_converged']} texel refits stopped before converging")
     if "note" in summary:
         lines.append(f"  note: {summary['note']}")
     lines.append(f"wrote {out}")
     return "\n".join(lines)
-

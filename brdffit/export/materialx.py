@@ -50,7 +50,7 @@ def energy_compensation(target: rf.LobeSum, values: dict[str, float]) -> list[fl
     amplitude (clamped to 1, as a Fresnel factor).
     """
     factors = []
-    for k, lobe in enumerate(target.lobes):
+    for k in range(len(target.lobes)):
         shape = target.shape_names(k)
         alpha = float(np.sqrt(values[shape[0]] * values[shape[-1]]))
         single = rf.LobeSum(channels=1, lobes=(rf.Lobe("ggx", False, CORRELATED),), max_alpha=target.max_alpha)
@@ -70,21 +70,40 @@ def plan(material: FittedMaterial, directions: rf.Directions | None = None) -> E
     mappings = map_lobes(material, _rule)
     fit = fit_lobe_sum(material, mappings, max_alpha=1.0, directions=directions)
     compensation = energy_compensation(fit.target, fit.values)
-    notes = [(f"MaterialX's reference shaders (pbrlib genglsl/genosl) multiply microfacet lobes by an energy "
-              f"compensation 1 + F(1 − E)/E not modelled here: up to ×{max(compensation):.4g} for this material "
-              "(renderers differ)")]
+    notes = [
+        (
+            f"MaterialX's reference shaders (pbrlib genglsl/genosl) multiply microfacet lobes by an energy "
+            f"compensation 1 + F(1 − E)/E not modelled here: up to ×{max(compensation):.4g} for this material "
+            "(renderers differ)"
+        )
+    ]
     if any(m.source in ("ggx_aniso", "ward", "heidrich_seidel") for m in mappings):
-        notes.append("anisotropic roughness (αx, αy) is along the geometric tangent (brdffit's X); "
-                     "the masking term uses √(αx αy)")
+        notes.append(
+            "anisotropic roughness (αx, αy) is along the geometric tangent (brdffit's X); "
+            "the masking term uses √(αx αy)"
+        )
     conversions = lobe_conversions(material, mappings, fit, "generalized_schlick_bsdf")
-    conversions.append(conversion("sum", "add(oren_nayar_diffuse_bsdf(color = kd, roughness = 0), "
-                                  "generalized_schlick_bsdf(color0 = color90 = a_k, color82 = 1))", True,
-                                  "MaterialX 1.39 Physically Based Shading Nodes"))
-    return ExportResult("materialx", material, None, "add of oren_nayar_diffuse_bsdf (Lambertian) and "
-                        "generalized_schlick_bsdf (GGX, constant Fresnel a_k)", fit.exact, tuple(conversions),
-                        fit.metrics, fit.refit, tuple(notes),
-                        {"renderer_values": fit.values, "energy_compensation": compensation,
-                         "_target": fit.target})
+    conversions.append(
+        conversion(
+            "sum",
+            "add(oren_nayar_diffuse_bsdf(color = kd, roughness = 0), "
+            "generalized_schlick_bsdf(color0 = color90 = a_k, color82 = 1))",
+            True,
+            "MaterialX 1.39 Physically Based Shading Nodes",
+        )
+    )
+    return ExportResult(
+        "materialx",
+        material,
+        None,
+        "add of oren_nayar_diffuse_bsdf (Lambertian) and generalized_schlick_bsdf (GGX, constant Fresnel a_k)",
+        fit.exact,
+        tuple(conversions),
+        fit.metrics,
+        fit.refit,
+        tuple(notes),
+        {"renderer_values": fit.values, "energy_compensation": compensation, "_target": fit.target},
+    )
 
 
 def _color(values: list[float]) -> str:
@@ -99,20 +118,26 @@ def to_mtlx(result: ExportResult, name: str | None = None) -> str:
     values = result.extra["renderer_values"]
     name = _identifier(name or result.material.name)
     metadata = result.metadata()
-    summary = (f"brdffit export of a {result.material.model.name} fit "
-               f"({'exact' if result.exact else 'refitted'}; expected error {100 * result.metrics['rel_rms']:.3g} % "
-               f"cosine-weighted L2, max {100 * result.metrics['max_rel_lobe']:.3g} % over the lobe)")
+    summary = (
+        f"brdffit export of a {result.material.model.name} fit "
+        f"({'exact' if result.exact else 'refitted'}; expected error {100 * result.metrics['rel_rms']:.3g} % "
+        f"cosine-weighted L2, max {100 * result.metrics['max_rel_lobe']:.3g} % over the lobe)"
+    )
     comment = json.dumps(_clean(metadata), indent=2, ensure_ascii=False, allow_nan=False).replace("--", "- -")
-    lines = ['<?xml version="1.0"?>',
-             f'<materialx version="{VERSION}" colorspace="lin_rec709" doc={quoteattr(summary)}>',
-             f"  <!-- brdffit export metadata (JSON):\n{comment}\n  -->"]
+    lines = [
+        '<?xml version="1.0"?>',
+        f'<materialx version="{VERSION}" colorspace="lin_rec709" doc={quoteattr(summary)}>',
+        f"  <!-- brdffit export metadata (JSON):\n{comment}\n  -->",
+    ]
     kd = [values[n] for n in target.channel_names("kd")]
     bsdfs = []
     if max(kd) > 0:
-        lines += [f'  <oren_nayar_diffuse_bsdf name="{name}_diffuse" type="BSDF">',
-                  f'    <input name="color" type="color3" value="{_color(kd)}" />',
-                  '    <input name="roughness" type="float" value="0" />',
-                  "  </oren_nayar_diffuse_bsdf>"]
+        lines += [
+            f'  <oren_nayar_diffuse_bsdf name="{name}_diffuse" type="BSDF">',
+            f'    <input name="color" type="color3" value="{_color(kd)}" />',
+            '    <input name="roughness" type="float" value="0" />',
+            "  </oren_nayar_diffuse_bsdf>",
+        ]
         bsdfs.append(f"{name}_diffuse")
     for k, lobe in enumerate(target.lobes):
         shape = target.shape_names(k)
@@ -121,30 +146,35 @@ def to_mtlx(result: ExportResult, name: str | None = None) -> str:
             color90 = [values[n] for n in target.channel_names(f"a90_{k}")]
         else:
             color0 = color90 = [values[n] for n in target.channel_names(f"a_{k}")]
-        lines += [f'  <generalized_schlick_bsdf name="{name}_specular_{k}" type="BSDF">',
-                  f'    <input name="color0" type="color3" value="{_color(color0)}" />',
-                  '    <input name="color82" type="color3" value="1, 1, 1" />',
-                  f'    <input name="color90" type="color3" value="{_color(color90)}" />',
-                  '    <input name="exponent" type="float" value="5" />',
-                  (f'    <input name="roughness" type="vector2" value="{values[shape[0]]:.9g}, '
-                   f'{values[shape[-1]]:.9g}" />'),
-                  '    <input name="distribution" type="string" value="ggx" />',
-                  "  </generalized_schlick_bsdf>"]
+        lines += [
+            f'  <generalized_schlick_bsdf name="{name}_specular_{k}" type="BSDF">',
+            f'    <input name="color0" type="color3" value="{_color(color0)}" />',
+            '    <input name="color82" type="color3" value="1, 1, 1" />',
+            f'    <input name="color90" type="color3" value="{_color(color90)}" />',
+            '    <input name="exponent" type="float" value="5" />',
+            (f'    <input name="roughness" type="vector2" value="{values[shape[0]]:.9g}, {values[shape[-1]]:.9g}" />'),
+            '    <input name="distribution" type="string" value="ggx" />',
+            "  </generalized_schlick_bsdf>",
+        ]
         bsdfs.append(f"{name}_specular_{k}")
     node = bsdfs[0]
     for k, other in enumerate(bsdfs[1:]):
-        lines += [f'  <add name="{name}_sum_{k}" type="BSDF">',
-                  f'    <input name="in1" type="BSDF" nodename="{node}" />',
-                  f'    <input name="in2" type="BSDF" nodename="{other}" />',
-                  "  </add>"]
+        lines += [
+            f'  <add name="{name}_sum_{k}" type="BSDF">',
+            f'    <input name="in1" type="BSDF" nodename="{node}" />',
+            f'    <input name="in2" type="BSDF" nodename="{other}" />',
+            "  </add>",
+        ]
         node = f"{name}_sum_{k}"
-    lines += [f'  <surface name="{name}_surface" type="surfaceshader">',
-              f'    <input name="bsdf" type="BSDF" nodename="{node}" />',
-              "  </surface>",
-              f'  <surfacematerial name="{name}" type="material" doc={quoteattr(summary)}>',
-              f'    <input name="surfaceshader" type="surfaceshader" nodename="{name}_surface" />',
-              "  </surfacematerial>",
-              "</materialx>"]
+    lines += [
+        f'  <surface name="{name}_surface" type="surfaceshader">',
+        f'    <input name="bsdf" type="BSDF" nodename="{node}" />',
+        "  </surface>",
+        f'  <surfacematerial name="{name}" type="material" doc={quoteattr(summary)}>',
+        f'    <input name="surfaceshader" type="surfaceshader" nodename="{name}_surface" />',
+        "  </surfacematerial>",
+        "</materialx>",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -39,10 +39,19 @@ from .common import ExportResult, FittedMaterial, conversion
 from .lobes import ANISOTROPIC, fit_lobe_sum, lobe_conversions, map_lobes
 
 _NATIVE = {"beckmann": "beckmann", "ggx": "ggx", "ggx_aniso": "ggx"}
-_AUTO = {"phong": "beckmann", "blinn_phong": "beckmann", "gaussian": "beckmann", "cook_torrance": "beckmann",
-         "ward": "beckmann", "heidrich_seidel": "ggx", **_NATIVE}
-BECKMANN_G1_NOTE = ("Mitsuba's Beckmann G1 is Walter's rational approximation: ≤ 0.35 % per G1 (Mitsuba's "
-                    "microfacet.h), measured ≤ 0.61 % for the BRDF against brdffit's exact Smith G")
+_AUTO = {
+    "phong": "beckmann",
+    "blinn_phong": "beckmann",
+    "gaussian": "beckmann",
+    "cook_torrance": "beckmann",
+    "ward": "beckmann",
+    "heidrich_seidel": "ggx",
+    **_NATIVE,
+}
+BECKMANN_G1_NOTE = (
+    "Mitsuba's Beckmann G1 is Walter's rational approximation: ≤ 0.35 % per G1 (Mitsuba's "
+    "microfacet.h), measured ≤ 0.61 % for the BRDF against brdffit's exact Smith G"
+)
 
 
 def _rule(distribution: str):
@@ -50,6 +59,7 @@ def _rule(distribution: str):
         family = _AUTO[name] if distribution == "auto" else distribution
         exact = _NATIVE.get(name) == family and masking == "separable"
         return rf.Lobe(family, name in ANISOTROPIC, "separable", False), exact
+
     return rule
 
 
@@ -59,9 +69,11 @@ def _check_paths(material: FittedMaterial) -> None:
         if lobe.name == "heidrich_seidel":
             phi = float(material.model.option("thread_phi", 0.0))
             if abs((phi + 45.0) % 90.0 - 45.0) > 1e-9:
-                raise ValueError(f"no export path to mitsuba for heidrich_seidel with thread_phi = {phi:g}°: "
-                                 "roughconductor's alpha_u/alpha_v follow the tangent frame (thread along X or Y "
-                                 "only); use --to gltf (anisotropyRotation) or rotate the UV frame and refit")
+                raise ValueError(
+                    f"no export path to mitsuba for heidrich_seidel with thread_phi = {phi:g}°: "
+                    "roughconductor's alpha_u/alpha_v follow the tangent frame (thread along X or Y "
+                    "only); use --to gltf (anisotropyRotation) or rotate the UV frame and refit"
+                )
 
 
 def _value(channels: list[float]):
@@ -89,8 +101,11 @@ def blend_tree(terms: list[tuple[dict, str, list[float]]]) -> tuple[dict, float]
         leaf = dict(bsdf)
         leaf[key] = _value([a / p for a in amplitudes])
         running += p
-        node = leaf if node is None else {"type": "blendbsdf", "weight": float(p / running), "bsdf_0": node,
-                                          "bsdf_1": leaf}
+        node = (
+            leaf
+            if node is None
+            else {"type": "blendbsdf", "weight": float(p / running), "bsdf_0": node, "bsdf_1": leaf}
+        )
     return node, total
 
 
@@ -119,20 +134,40 @@ def plan(material: FittedMaterial, distribution: str = "auto", directions: rf.Di
         notes.append(BECKMANN_G1_NOTE)
     if reflectance > 1.0 + 1e-12:
         if material.channels == 3:
-            raise ValueError(f"no export path to mitsuba: the blend needs RGB reflectances up to {reflectance:.4g} "
-                             "(kd + ks > 1), and Mitsuba rejects RGB reflectances above 1")
-        notes.append(f"reflectances up to {reflectance:.4g} (kd + ks > 1): not energy conserving; Mitsuba accepts "
-                     "them as scalars")
-    construction = ("blendbsdf of diffuse and roughconductor (material = none, F = 1) with weights ∝ amplitudes and "
-                    "reflectances scaled by 1/weight, so that the blend is the sum kd/π + Σ a_k S_k")
+            raise ValueError(
+                f"no export path to mitsuba: the blend needs RGB reflectances up to {reflectance:.4g} "
+                "(kd + ks > 1), and Mitsuba rejects RGB reflectances above 1"
+            )
+        notes.append(
+            f"reflectances up to {reflectance:.4g} (kd + ks > 1): not energy conserving; Mitsuba accepts "
+            "them as scalars"
+        )
+    construction = (
+        "blendbsdf of diffuse and roughconductor (material = none, F = 1) with weights ∝ amplitudes and "
+        "reflectances scaled by 1/weight, so that the blend is the sum kd/π + Σ a_k S_k"
+    )
     conversions = lobe_conversions(material, mappings, fit, "roughconductor")
-    conversions.append(conversion("blend", "weight_j = A_j / Σ A, reflectance_j = A_j / weight_j", True,
-                                  "blendbsdf is (1 − w) f_0 + w f_1"))
-    return ExportResult("mitsuba", material, bsdf, construction, fit.exact, tuple(conversions), fit.metrics,
-                        fit.refit, tuple(notes), {"renderer_values": fit.values})
+    conversions.append(
+        conversion(
+            "blend", "weight_j = A_j / Σ A, reflectance_j = A_j / weight_j", True, "blendbsdf is (1 − w) f_0 + w f_1"
+        )
+    )
+    return ExportResult(
+        "mitsuba",
+        material,
+        bsdf,
+        construction,
+        fit.exact,
+        tuple(conversions),
+        fit.metrics,
+        fit.refit,
+        tuple(notes),
+        {"renderer_values": fit.values},
+    )
 
 
 # -- files -------------------------------------------------------------------------------
+
 
 def _xml_value(name: str, value, indent: str) -> str:
     if isinstance(value, dict) and value.get("type") == "rgb":
@@ -198,6 +233,7 @@ def write(result: ExportResult, path, overwrite: bool = False, protect=()) -> Pa
 
 # -- verification with Mitsuba itself ---------------------------------------------------------
 
+
 def evaluate_with_mitsuba(bsdf: dict, dirs: rf.Directions) -> np.ndarray:
     """f_r (N, 3) of a BSDF dict evaluated by Mitsuba 3 (``scalar_rgb``): ``eval`` / cos θi.
 
@@ -241,4 +277,6 @@ def verify(result: ExportResult, dirs: rf.Directions | None = None) -> dict:
 def _widths(material: FittedMaterial):
     from ..conventions import equivalent_beckmann_sigma
 
-    return [equivalent_beckmann_sigma(lobe.name, material.lobe_params(k)) for k, lobe in enumerate(material.model.lobes)]
+    return [
+        equivalent_beckmann_sigma(lobe.name, material.lobe_params(k)) for k, lobe in enumerate(material.model.lobes)
+    ]

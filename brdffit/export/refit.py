@@ -5,7 +5,7 @@ contains brdffit's exactly (Beckmann or GGX lobes in Mitsuba, say) the
 parameters are copied and the residual is zero by construction; everywhere
 else the renderer's model — a :class:`Target` — is fitted to the source BRDF
 at a few thousand directions (:func:`directions`) by Levenberg–Marquardt
-(:func:`brdffit.solver.solve_batch`, jitted, several starts at once), and
+(``solve_batch`` of ``brdffit/fitting/_solver.py``, jitted, several starts at once), and
 :func:`residual_metrics` says how well it reproduces it.
 
 Targets are immutable and hashable, so one compiled residual function serves
@@ -24,11 +24,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._numerics import float64
+from ..fitting._solver import solve_batch, status_name
 from ..geometry import half_vector
-from ..models import Model, beckmann_lambda, ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
+from ..models import Model, beckmann_aniso_lambda, beckmann_aniso_ndf, ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
 from ..models._safe import clamp_cosine
 from ..params import to_bounded, to_unbounded
-from ..solver import solve_batch, status_name
 
 THETA_MAX = 85.0  # no outgoing direction beyond this (measurements stop there too)
 LOBE_FRACTION = 0.01  # "the lobe": where the source's specular part is ≥ 1 % of its maximum
@@ -38,24 +38,6 @@ RTOL, ATOL = 1e-8, 1e-10  # a refit's residual is reported to 3 digits
 
 
 # -- lobes of renderer models ----------------------------------------------------------
-
-def beckmann_aniso_ndf(h, alpha_x, alpha_y):
-    """Anisotropic Beckmann D(h) = exp(−((hx/αx)² + (hy/αy)²)/hz²) / (π αx αy hz⁴) (Mitsuba's ``beckmann``)."""
-    cos = clamp_cosine(h[..., 2])
-    exponent = ((h[..., 0] / alpha_x) ** 2 + (h[..., 1] / alpha_y) ** 2) / cos**2
-    return jnp.exp(-exponent) / (jnp.pi * alpha_x * alpha_y * cos**4)
-
-
-def beckmann_aniso_lambda(w, alpha_x, alpha_y):
-    """Exact Smith Λ of the anisotropic Beckmann distribution: the isotropic Λ at the projected roughness.
-
-    α(φ) = √(αx² cos²φ + αy² sin²φ) for the direction's azimuth φ (Heitz 2014, §5.3).
-    """
-    sin2 = w[..., 0] ** 2 + w[..., 1] ** 2
-    positive = sin2 > 0
-    projected = ((alpha_x * w[..., 0]) ** 2 + (alpha_y * w[..., 1]) ** 2) / jnp.where(positive, sin2, 1.0)
-    alpha = jnp.where(positive, jnp.sqrt(jnp.where(positive, projected, 1.0)), alpha_x)
-    return beckmann_lambda(w[..., 2], alpha)
 
 
 @dataclass(frozen=True)
@@ -77,8 +59,9 @@ class Lobe:
 
     @property
     def label(self) -> str:
-        return (f"{self.distribution}{' anisotropic' if self.anisotropic else ''}, {self.masking} Smith"
-                + (", Schlick Fresnel" if self.fresnel else ", F = 1"))
+        return f"{self.distribution}{' anisotropic' if self.anisotropic else ''}, {self.masking} Smith" + (
+            ", Schlick Fresnel" if self.fresnel else ", F = 1"
+        )
 
 
 def lobe_value(lobe: Lobe, wi, wo, alpha_x, alpha_y):
@@ -109,6 +92,7 @@ def schlick_weight(wi, wo):
 
 
 # -- targets ----------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Param:
@@ -147,8 +131,9 @@ class Target:
 
     def pack(self, values: Mapping[str, float]) -> np.ndarray:
         """Unbounded coordinates of ``values``, moved 0.1 % inside the bounds (a start must not saturate)."""
-        return np.asarray([to_unbounded(p.transform, float(values[p.name]), p.lower, p.upper, margin=1e-3)
-                           for p in self.params])
+        return np.asarray(
+            [to_unbounded(p.transform, float(values[p.name]), p.lower, p.upper, margin=1e-3) for p in self.params]
+        )
 
 
 def _stack(values, names):
@@ -205,6 +190,7 @@ class LobeSum(Target):
 
 # -- directions ---------------------------------------------------------------------------
 
+
 @dataclass(frozen=True, eq=False)
 class Directions:
     """Direction pairs (N, 3) with quadrature weights for ∫∫ · cos θi cos θo dωi dωo (0 where unused).
@@ -246,8 +232,9 @@ class Directions:
     @classmethod
     def from_degrees(cls, theta_i, phi_i, theta_o, phi_o) -> Directions:
         """Given directions (e.g. a measurement design), each with weight 1."""
-        t_i, p_i, t_o, p_o = (np.deg2rad(np.asarray(a, float)) for a in np.broadcast_arrays(theta_i, phi_i,
-                                                                                               theta_o, phi_o))
+        t_i, p_i, t_o, p_o = (
+            np.deg2rad(np.asarray(a, float)) for a in np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o)
+        )
         wi, wo = _unit(t_i.ravel(), p_i.ravel()), _unit(t_o.ravel(), p_o.ravel())
         ones = np.ones(len(wi))
         return cls(wi, wo, ones, np.zeros(len(wi), int), ones)
@@ -262,8 +249,13 @@ def _gauss(a: float, b: float, n: int):
     return 0.5 * (b - a) * (x + 1.0) + a, 0.5 * (b - a) * w
 
 
-def directions(widths: Sequence[tuple[float, float]], anisotropic: bool = False, n_incident: int = 8,
-               n_theta_h: int = 8, n_phi: int = 16) -> Directions:
+def directions(
+    widths: Sequence[tuple[float, float]],
+    anisotropic: bool = False,
+    n_incident: int = 8,
+    n_theta_h: int = 8,
+    n_phi: int = 16,
+) -> Directions:
     """A quadrature of the four-dimensional domain (ωi, ωo) that resolves lobes of the given widths.
 
     * ωi: ``n_incident`` (8) Gauss–Legendre nodes in cos θi over [cos 85°, 1],
@@ -284,8 +276,7 @@ def directions(widths: Sequence[tuple[float, float]], anisotropic: bool = False,
     wide = min(max(max(sigmas), narrow), 1.0)
     first = min(2.5 * narrow, 1.0)
     second = min(max(2.5 * wide, 1.6 * first), 1.4)
-    theta_h, w_theta = zip(*(_gauss(a, b, n_theta_h) for a, b in ((0.0, first), (first, second),
-                                                                    (second, np.pi / 2))))
+    theta_h, w_theta = zip(*(_gauss(a, b, n_theta_h) for a, b in ((0.0, first), (first, second), (second, np.pi / 2))))
     theta_h, w_theta = np.concatenate(theta_h), np.concatenate(w_theta)
     phi_h = (np.arange(n_phi) + 0.5) * 2.0 * np.pi / n_phi
     th, ph = np.meshgrid(theta_h, phi_h, indexing="ij")
@@ -315,6 +306,7 @@ def directions(widths: Sequence[tuple[float, float]], anisotropic: bool = False,
 
 
 # -- evaluation and metrics -------------------------------------------------------------
+
 
 @partial(jax.jit, static_argnums=0)
 def _model_brdf(model: Model, values, wi, wo):
@@ -400,11 +392,16 @@ def _albedos(f_target, f_source, dirs: Directions) -> dict:
     theta, a_source = quadrature_albedo(f_source, dirs)
     _, a_target = quadrature_albedo(f_target, dirs)
     rel = np.abs(a_target - a_source) / np.maximum(np.abs(a_source), 1e-12)
-    return {"theta_i": [round(t, 1) for t in theta], "source": a_source.mean(axis=1).tolist(),
-            "target": a_target.mean(axis=1).tolist(), "max_rel": float(rel.max())}
+    return {
+        "theta_i": [round(t, 1) for t in theta],
+        "source": a_source.mean(axis=1).tolist(),
+        "target": a_target.mean(axis=1).tolist(),
+        "max_rel": float(rel.max()),
+    }
 
 
 # -- the refit ----------------------------------------------------------------------------
+
 
 @cache
 def _residual_function(target: Target) -> Callable:
@@ -437,8 +434,9 @@ class RefitResult:
 
 
 @float64
-def refit(target: Target, model: Model, params: Mapping[str, float], dirs: Directions,
-          starts: Sequence[Mapping[str, float]]) -> RefitResult:
+def refit(
+    target: Target, model: Model, params: Mapping[str, float], dirs: Directions, starts: Sequence[Mapping[str, float]]
+) -> RefitResult:
     """Fit ``target`` to the brdffit model ``model(params)`` over ``dirs`` from each start; keep the best.
 
     Least squares in the reflected radiance, cosine-weighted over both
@@ -455,18 +453,26 @@ def refit(target: Target, model: Model, params: Mapping[str, float], dirs: Direc
     values = {k: float(v) for k, v in target.unpack(solutions[best]).items()}
     f_target = target_values(target, values, dirs)
     status = status_name(int(results[best]))
-    return RefitResult(target, values, residual_metrics(f_target, f_source, specular, dirs),
-                       status == "successful", status, len(starts))
+    return RefitResult(
+        target,
+        values,
+        residual_metrics(f_target, f_source, specular, dirs),
+        status == "successful",
+        status,
+        len(starts),
+    )
 
 
-def compare(target: Target, values: Mapping[str, float], model: Model, params: Mapping[str, float],
-            dirs: Directions) -> dict:
+def compare(
+    target: Target, values: Mapping[str, float], model: Model, params: Mapping[str, float], dirs: Directions
+) -> dict:
     """:func:`residual_metrics` of given target parameters (no fitting): the check of an exact mapping."""
     f_source, specular = source_values(model, params, dirs)
     return residual_metrics(target_values(target, values, dirs), f_source, specular, dirs)
 
 
 # -- many refits at once (texels) ---------------------------------------------------------
+
 
 def _pack_arrays(target: Target, values: Mapping[str, np.ndarray]) -> np.ndarray:
     """Vectorised :meth:`Target.pack`: (T, P) unbounded coordinates, 0.1 % inside the bounds."""
@@ -499,12 +505,19 @@ def _batch_target_brdf(target: Target, u, wi, wo):
 def _solve_texels(residuals: Callable, u0, wi, wo, f_source, sqrt_weight):
     def one(starts, f, w):
         return solve_batch(residuals, starts, (wi, wo, f, w), RTOL, ATOL, MAX_STEPS)
+
     return jax.vmap(one)(u0, f_source, sqrt_weight)
 
 
 @float64
-def refit_batch(target: Target, model: Model, params: Mapping[str, np.ndarray], dirs: Directions,
-                starts: Sequence[Mapping[str, np.ndarray]], chunk: int = 256) -> tuple[dict, np.ndarray, np.ndarray]:
+def refit_batch(
+    target: Target,
+    model: Model,
+    params: Mapping[str, np.ndarray],
+    dirs: Directions,
+    starts: Sequence[Mapping[str, np.ndarray]],
+    chunk: int = 256,
+) -> tuple[dict, np.ndarray, np.ndarray]:
     """:func:`refit` for T parameter sets at once (texels): vmapped Levenberg–Marquardt in chunks.
 
     ``params`` and each start map names to arrays (T,).  Returns (values:
@@ -527,8 +540,14 @@ def refit_batch(target: Target, model: Model, params: Mapping[str, np.ndarray], 
         norm = np.sqrt(np.sum(weight * f_source**2, axis=(1, 2)))
         norm = np.where(norm > 0, norm, 1.0)
         sqrt_weight = np.sqrt(weight) / norm[:, None, None]
-        solutions, results, _, costs = _solve_texels(_residual_function(target), jnp.asarray(u_all[rows]), wi, wo,
-                                                     jnp.asarray(f_source), jnp.asarray(sqrt_weight))
+        solutions, results, _, costs = _solve_texels(
+            _residual_function(target),
+            jnp.asarray(u_all[rows]),
+            wi,
+            wo,
+            jnp.asarray(f_source),
+            jnp.asarray(sqrt_weight),
+        )
         costs = np.where(np.isfinite(np.asarray(costs)), np.asarray(costs), np.inf)
         best = np.argmin(costs, axis=1)
         u_best = np.asarray(solutions)[np.arange(size), best]
@@ -538,7 +557,7 @@ def refit_batch(target: Target, model: Model, params: Mapping[str, np.ndarray], 
         keep = slice(0, min(size, total - begin))
         unpacked = target.unpack(jnp.asarray(u_best))
         for name in values_out:
-            values_out[name][begin:begin + size][...] = np.asarray(unpacked[name])[keep]
-        rel_rms[begin:begin + size] = error[keep]
-        converged[begin:begin + size] = (status == 0)[keep]
+            values_out[name][begin : begin + size][...] = np.asarray(unpacked[name])[keep]
+        rel_rms[begin : begin + size] = error[keep]
+        converged[begin : begin + size] = (status == 0)[keep]
     return values_out, rel_rms, converged

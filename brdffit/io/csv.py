@@ -18,8 +18,9 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -27,9 +28,7 @@ from ..data import ANGLE_COLUMNS, RGB_COLUMNS, Measurements
 from ._atomic import atomic_write
 
 _META = re.compile(r"^#\s*([A-Za-z_][\w.\-]*)\s*:\s?(.*)$")
-_KNOWN = set(ANGLE_COLUMNS) | {"value", "stderr", "weight"} | set(RGB_COLUMNS) | {
-    f"stderr_{c}" for c in RGB_COLUMNS
-}
+_KNOWN = set(ANGLE_COLUMNS) | {"value", "stderr", "weight"} | set(RGB_COLUMNS) | {f"stderr_{c}" for c in RGB_COLUMNS}
 
 
 class MeasurementFileError(ValueError):
@@ -149,9 +148,15 @@ def read_csv(path) -> Measurements:
     else:
         stderr = column("stderr") if "stderr" in columns else None
     return Measurements(
-        column("theta_i"), column("phi_i"), column("theta_o"), column("phi_o"),
-        values, stderr, column("weight") if "weight" in columns else None,
-        metadata, str(path),
+        column("theta_i"),
+        column("phi_i"),
+        column("theta_o"),
+        column("phi_o"),
+        values,
+        stderr,
+        column("weight") if "weight" in columns else None,
+        metadata,
+        str(path),
     )
 
 
@@ -167,8 +172,9 @@ def _meta_text(value: Any) -> str:
     return json.dumps(value)
 
 
-def write_csv(measurements: Measurements, path, *, metadata: Mapping[str, Any] | None = None,
-              comments=(), overwrite: bool = False) -> Path:
+def write_csv(
+    measurements: Measurements, path, *, metadata: Mapping[str, Any] | None = None, comments=(), overwrite: bool = False
+) -> Path:
     """Write ``measurements`` as a CSV file, atomically.
 
     ``metadata`` (default: the measurements' own) becomes ``# key: value``

@@ -44,7 +44,9 @@ def read_lumos(path) -> Measurements:
         cells = line.split()
         if len(cells) != 5:
             raise MeasurementFileError(
-                path, number, min(len(cells), 5) + 1,
+                path,
+                number,
+                min(len(cells), 5) + 1,
                 f"expected 5 columns (zenith_i azimuth_i zenith_o azimuth_o brdf), found {len(cells)}",
             )
         row = []
@@ -74,8 +76,8 @@ def read_lumos(path) -> Measurements:
 
 def read_merl_binary(path) -> Measurements:
     """A MERL ``.binary`` file (90 × 90 × 180 half/difference table) as RGB measurements at its cell
-    centres, every θh cell, every 5th θd and 10th φd (see :mod:`brdffit.datasets.merl`)."""
-    from ..datasets.merl import read_merl_measurements  # lazy: datasets imports io
+    centres, every θh cell, every 5th θd and 10th φd (see :mod:`brdffit.io.merl`)."""
+    from .merl import read_merl_measurements
 
     return read_merl_measurements(path)
 

@@ -13,16 +13,43 @@ _INVERSE_SQRT_PI = 0.5641895835477563
 _A_LARGE = 8.0
 _TINY = 1e-300
 # Cephes ndtr.c: erfc(x) = exp(−x²) P(x)/Q(x) on [1, 8); erf(x) = x T(x²)/U(x²) on [0, 1]
-_ERFC_P = (2.46196981473530512524e-10, 5.64189564831068821977e-1, 7.46321056442269912687e0,
-           4.86371970985681366614e1, 1.96520832956077098242e2, 5.26445194995477358631e2,
-           9.34528527171957607540e2, 1.02755188689515710272e3, 5.57535335369399327526e2)
-_ERFC_Q = (1.0, 1.32281951154744992508e1, 8.67072140885989742329e1, 3.54937778887819891062e2,
-           9.75708501743205489753e2, 1.82390916687909736289e3, 2.24633760818710981792e3,
-           1.65666309194161350182e3, 5.57535340817727675546e2)
-_ERF_T = (9.60497373987051638749e0, 9.00260197203842689217e1, 2.23200534594684319226e3,
-          7.00332514112805075473e3, 5.55923013010394962768e4)
-_ERF_U = (1.0, 3.35617141647503099647e1, 5.21357949780152679795e2, 4.59432382970980127987e3,
-          2.26290000613890934246e4, 4.92673942608635921086e4)
+_ERFC_P = (
+    2.46196981473530512524e-10,
+    5.64189564831068821977e-1,
+    7.46321056442269912687e0,
+    4.86371970985681366614e1,
+    1.96520832956077098242e2,
+    5.26445194995477358631e2,
+    9.34528527171957607540e2,
+    1.02755188689515710272e3,
+    5.57535335369399327526e2,
+)
+_ERFC_Q = (
+    1.0,
+    1.32281951154744992508e1,
+    8.67072140885989742329e1,
+    3.54937778887819891062e2,
+    9.75708501743205489753e2,
+    1.82390916687909736289e3,
+    2.24633760818710981792e3,
+    1.65666309194161350182e3,
+    5.57535340817727675546e2,
+)
+_ERF_T = (
+    9.60497373987051638749e0,
+    9.00260197203842689217e1,
+    2.23200534594684319226e3,
+    7.00332514112805075473e3,
+    5.55923013010394962768e4,
+)
+_ERF_U = (
+    1.0,
+    3.35617141647503099647e1,
+    5.21357949780152679795e2,
+    4.59432382970980127987e3,
+    2.26290000613890934246e4,
+    4.92673942608635921086e4,
+)
 
 
 def beckmann_ndf(cos_theta_h, sigma):
@@ -93,6 +120,25 @@ def _smith_lambda_jvp(primals, tangents):
     da, dinverse_a = tangents
     weight = jnp.exp(-a * a) * _INVERSE_SQRT_PI
     return _smith_lambda(a, inverse_a), weight * ((1.0 - a * inverse_a) * da + 0.5 * dinverse_a)
+
+
+def beckmann_aniso_ndf(h, alpha_x, alpha_y):
+    """Anisotropic Beckmann D(h) = exp(−((hx/αx)² + (hy/αy)²)/hz²) / (π αx αy hz⁴) (Mitsuba's ``beckmann``)."""
+    cos = clamp_cosine(h[..., 2])
+    exponent = ((h[..., 0] / alpha_x) ** 2 + (h[..., 1] / alpha_y) ** 2) / cos**2
+    return jnp.exp(-exponent) / (jnp.pi * alpha_x * alpha_y * cos**4)
+
+
+def beckmann_aniso_lambda(w, alpha_x, alpha_y):
+    """Exact Smith Λ of the anisotropic Beckmann distribution: the isotropic Λ at the projected roughness.
+
+    α(φ) = √(αx² cos²φ + αy² sin²φ) for the direction's azimuth φ (Heitz 2014, §5.3).
+    """
+    sin2 = w[..., 0] ** 2 + w[..., 1] ** 2
+    positive = sin2 > 0
+    projected = ((alpha_x * w[..., 0]) ** 2 + (alpha_y * w[..., 1]) ** 2) / jnp.where(positive, sin2, 1.0)
+    alpha = jnp.where(positive, jnp.sqrt(jnp.where(positive, projected, 1.0)), alpha_x)
+    return beckmann_lambda(w[..., 2], alpha)
 
 
 def beckmann_g1(cos_theta, sigma):

@@ -54,9 +54,7 @@ def ggx_aniso_lobe(wi, wo, alpha_x, alpha_y, masking="separable"):
     h = half_vector(wi, wo)
     cos_i = clamp_cosine(wi[..., 2])
     cos_o = clamp_cosine(wo[..., 2])
-    g = smith_g2(
-        ggx_aniso_lambda(wi, alpha_x, alpha_y), ggx_aniso_lambda(wo, alpha_x, alpha_y), masking
-    )
+    g = smith_g2(ggx_aniso_lambda(wi, alpha_x, alpha_y), ggx_aniso_lambda(wo, alpha_x, alpha_y), masking)
     return ggx_aniso_ndf(h, alpha_x, alpha_y) * g / (4.0 * cos_i * cos_o)
 
 

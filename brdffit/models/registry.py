@@ -10,9 +10,9 @@ arrays (pytrees), so models are ``vmap``-able over parameters and directions.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable, Mapping
 
 import jax
 import jax.numpy as jnp
@@ -332,9 +332,7 @@ class Model:
         """
         valid = (wi[..., 2] > HORIZON) & (wo[..., 2] > HORIZON)
         up = jnp.array([0.0, 0.0, 1.0], dtype=wi.dtype)
-        lobe = self.specular(
-            params, jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up)
-        )
+        lobe = self.specular(params, jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up))
         return self._combine(params, lobe, valid)
 
     @property
@@ -387,13 +385,16 @@ def _fitting_lobe_jvp(model, primals, tangents):
     if not (isinstance(wi_dot, SymbolicZero) and isinstance(wo_dot, SymbolicZero)):
         # directions are differentiated: the general forward-mode derivative
         dense = tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(primals, tangents))
-        dense = (tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(shape, shape_dot)),
-                 *dense[1:])
+        dense = (
+            tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(shape, shape_dot)),
+            *dense[1:],
+        )
         return jax.jvp(partial(_lobe_of, model), primals, dense)
     # ∂S/∂shape_k for every k at once (the directions are constants here), then applied to the tangent
     basis = jnp.eye(len(shape), dtype=wi.dtype)
-    value, partials = jax.vmap(lambda t: jax.jvp(lambda s: _lobe_of(model, s, wi, wo), (shape,), (tuple(t),)),
-                               out_axes=(None, 0))(basis)
+    value, partials = jax.vmap(
+        lambda t: jax.jvp(lambda s: _lobe_of(model, s, wi, wo), (shape,), (tuple(t),)), out_axes=(None, 0)
+    )(basis)
     tangent = jnp.zeros_like(value)
     for k, t in enumerate(shape_dot):
         if not isinstance(t, SymbolicZero):

@@ -1,12 +1,21 @@
-"""The seed document's formulas, exactly as it writes them.
+"""The textbook formulas as the project's source text writes them: ``brdffit.seed``.
 
-These take an explicit normal N (the seed's worked examples use N = +y) and
-return the seed's k_spec / k_diff without the normalisation that the
-registered models add.  They exist so the seed's numbers can be reproduced
-from the public API (``brdffit.seed``), and so each registered model can be
-tested against the text it comes from.  Source: the "microfacet
-distribution" section of the encyclopedia article *Specular highlight*;
-its known defects are noted per function.
+brdffit began from one text, the "microfacet distribution" section of the
+encyclopedia article *Specular highlight* (Wikipedia), which lists the
+specular terms k_spec (and k_diff) of Phong (Phong 1975), Blinn–Phong
+(Blinn 1977), a Gaussian (Blinn 1977), Beckmann (Beckmann & Spizzichino
+1963), Heidrich–Seidel's anisotropic distribution (Heidrich & Seidel 1998),
+Ward's anisotropic model (Ward 1992) and Cook–Torrance (Cook & Torrance
+1982, with Schlick's 1994 Fresnel approximation).  The functions here write
+those formulas exactly as the text does: they take an explicit normal N (the
+text's worked examples use N = +y) and return k_spec / k_diff without the
+normalisation that the registered models add.
+
+They exist so the text's worked numbers can be reproduced from the public
+API, and so each registered model (:mod:`brdffit.models`) can be tested
+against the formula it comes from (``tests/unit/test_seed.py``).  Where the
+text is wrong (a dropped sign in the Phong example, a rounded half vector),
+the function follows the primary source and its docstring says so.
 """
 
 from __future__ import annotations

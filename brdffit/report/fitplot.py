@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -11,8 +11,9 @@ from ..data import Measurements
 from ..io._atomic import atomic_write
 
 
-def plot_fit_slices(measurements: Measurements, results: Sequence, path, *, title: str | None = None,
-                    max_incidences: int = 6) -> Path:
+def plot_fit_slices(
+    measurements: Measurements, results: Sequence, path, *, title: str | None = None, max_incidences: int = 6
+) -> Path:
     """PNG: data points and each fitted model's curve along the in-plane slices.
 
     One panel per incidence angle (up to ``max_incidences``); positive θo is
@@ -56,12 +57,13 @@ def plot_fit_slices(measurements: Measurements, results: Sequence, path, *, titl
         axis.set_title(f"θi = {theta:g}°", fontsize=10)
         axis.set_xlabel("signed θo (deg)")
         axis.grid(True, which="both", alpha=0.2)
-    for axis in axes.ravel()[len(incidences):]:
+    for axis in axes.ravel()[len(incidences) :]:
         axis.set_visible(False)
     axes[0, 0].set_ylabel("BRDF (1/sr)" + (" — green" if channel is not None else ""))
     axes[0, 0].legend(fontsize=7)
-    figure.suptitle(title or f"{Path(m.source).name if m.source else 'measurements'}: fitted in-plane slices",
-                    fontsize=11)
+    figure.suptitle(
+        title or f"{Path(m.source).name if m.source else 'measurements'}: fitted in-plane slices", fontsize=11
+    )
     figure.tight_layout()
     with atomic_write(path, "wb", protect=[m.source] if m.source else ()) as stream:
         figure.savefig(stream, format="png")

@@ -29,8 +29,18 @@ def roughness_conventions(post) -> list[dict]:
         values = values[np.isfinite(values)]
         if values.size:
             q = np.percentile(values, [2.5, 16, 50, 84, 97.5])
-            rows.append({"parameter": name, "convention": label, "median": q[2], "q16": q[1], "q84": q[3],
-                         "q2.5": q[0], "q97.5": q[4], "note": note})
+            rows.append(
+                {
+                    "parameter": name,
+                    "convention": label,
+                    "median": q[2],
+                    "q16": q[1],
+                    "q84": q[3],
+                    "q2.5": q[0],
+                    "q97.5": q[4],
+                    "note": note,
+                }
+            )
 
     for name in post.sample_names:
         base = name.rsplit("_", 1)[0] if name[-1].isdigit() else name
@@ -86,14 +96,20 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
     if len(samples) > PLOTTED_SAMPLES:  # the contours are the same; the PNG stays small
         samples = samples[np.random.default_rng(0).choice(len(samples), PLOTTED_SAMPLES, replace=False)]
     truths = [post.fit.values.get(n, np.nan) for n in post.names]
-    fig = corner.corner(samples, labels=list(post.names), truths=truths, truth_color="C1",
-                        quantiles=[0.16, 0.5, 0.84], show_titles=True, title_fmt=".4g")
+    fig = corner.corner(
+        samples,
+        labels=list(post.names),
+        truths=truths,
+        truth_color="C1",
+        quantiles=[0.16, 0.5, 0.84],
+        show_titles=True,
+        title_fmt=".4g",
+    )
     fig.suptitle("posterior (orange: Levenberg–Marquardt optimum)", y=1.02)
     figures["corner.png"] = _png(fig)
     plt.close(fig)
 
-    fig, axes = plt.subplots(len(post.names), 1, figsize=(8, 1.6 * len(post.names) + 0.6), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(len(post.names), 1, figsize=(8, 1.6 * len(post.names) + 0.6), sharex=True, squeeze=False)
     every = max(1, len(post.chain) // PLOTTED_STEPS)
     steps = np.arange(0, len(post.chain), every)
     for i, (axis, name) in enumerate(zip(axes[:, 0], post.names)):
@@ -125,7 +141,7 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
 
 def _predictive_figure(post, measurements, plt):
     """Posterior-predictive 68 % / 95 % bands along the in-plane slices, with the data."""
-    from ..evaluate import evaluate
+    from .._evaluate import evaluate
 
     m = measurements
     in_plane = m.in_plane()
@@ -159,7 +175,7 @@ def _predictive_figure(post, measurements, plt):
         axis.set_yscale("log")
         axis.set_title(f"θi = {theta:g}°", fontsize=10)
         axis.set_xlabel("signed θo (deg)")
-    for axis in axes.ravel()[len(incidences):]:
+    for axis in axes.ravel()[len(incidences) :]:
         axis.set_visible(False)
     axes[0, 0].legend(fontsize=7)
     axes[0, 0].set_ylabel("BRDF (1/sr)")
@@ -186,18 +202,46 @@ def _html(post, measurements, figures, summary_text) -> str:
     for name in post.sample_names:
         s = summary[name]
         stderr = post.fit.stderr.get(name)
-        lm = "—" if name not in post.fit.values else (  # ln_sigma is not a parameter of the fit
-            f"{post.fit.values[name]:.6g}" + (f" ± {stderr:.3g}" if stderr else ""))
-        rows.append([name, f"{s['median']:.6g}", f"{s['mean']:.6g}", f"{s['std']:.3g}",
-                     f"[{s['q16']:.6g}, {s['q84']:.6g}]", f"[{s['q2.5']:.6g}, {s['q97.5']:.6g}]", lm,
-                     f"{d['autocorr_time'].get(name, float('nan')):.1f}" if name in d["autocorr_time"] else "",
-                     f"{d['ess'][name]:.0f}" if d["ess"].get(name) else "",
-                     f"{d['rhat'][name]:.4f}" if name in d["rhat"] else ""])
-    conventions = [[r["parameter"], r["convention"], f"{r['median']:.5g}", f"[{r['q16']:.5g}, {r['q84']:.5g}]",
-                    f"[{r['q2.5']:.5g}, {r['q97.5']:.5g}]", r["note"]] for r in roughness_conventions(post)]
+        lm = (
+            "—"
+            if name not in post.fit.values
+            # ln_sigma is not a parameter of the fit
+            else (f"{post.fit.values[name]:.6g}" + (f" ± {stderr:.3g}" if stderr else ""))
+        )
+        rows.append(
+            [
+                name,
+                f"{s['median']:.6g}",
+                f"{s['mean']:.6g}",
+                f"{s['std']:.3g}",
+                f"[{s['q16']:.6g}, {s['q84']:.6g}]",
+                f"[{s['q2.5']:.6g}, {s['q97.5']:.6g}]",
+                lm,
+                f"{d['autocorr_time'].get(name, float('nan')):.1f}" if name in d["autocorr_time"] else "",
+                f"{d['ess'][name]:.0f}" if d["ess"].get(name) else "",
+                f"{d['rhat'][name]:.4f}" if name in d["rhat"] else "",
+            ]
+        )
+    conventions = [
+        [
+            r["parameter"],
+            r["convention"],
+            f"{r['median']:.5g}",
+            f"[{r['q16']:.5g}, {r['q84']:.5g}]",
+            f"[{r['q2.5']:.5g}, {r['q97.5']:.5g}]",
+            r["note"],
+        ]
+        for r in roughness_conventions(post)
+    ]
     images = {name: base64.b64encode(data).decode("ascii") for name, data in figures.items()}
-    image = lambda name, alt: (f'<figure><img alt="{alt}" src="data:image/png;base64,{images[name]}">'  # noqa: E731
-                               f"<figcaption>{alt}</figcaption></figure>") if name in images else ""
+    image = lambda name, alt: (
+        (
+            f'<figure><img alt="{alt}" src="data:image/png;base64,{images[name]}">'  # noqa: E731
+            f"<figcaption>{alt}</figcaption></figure>"
+        )
+        if name in images
+        else ""
+    )
     warnings_html = "".join(f"<li>{html.escape(w)}</li>" for w in post.warnings()) or "<li>none</li>"
     priors = _table(["parameter", "prior"], sorted(post.priors.items()))
     fixed = _table(["parameter", "fixed at"], sorted(post.fixed.items())) if post.fixed else "<p>none</p>"
@@ -208,7 +252,7 @@ table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;paddi
 th{{background:#eee}}.bad{{color:#b00;font-weight:bold}}.good{{color:#070;font-weight:bold}}
 img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}</style></head><body>
 <h1>Posterior of {html.escape(post.model.name)}</h1>
-<p>Status: <span class="{'good' if post.converged else 'bad'}">{status}</span> — {html.escape(d['message'])}</p>
+<p>Status: <span class="{"good" if post.converged else "bad"}">{status}</span> — {html.escape(d["message"])}</p>
 <h2>Data</h2><pre>{html.escape(summarize(measurements))}</pre>
 <h2>Parameters: posterior beside the Levenberg–Marquardt fit</h2>
 <p>Likelihood: {html.escape(post.likelihood)}. Credible intervals are central (68 %: 16–84 %, 95 %: 2.5–97.5 %).</p>
@@ -223,8 +267,12 @@ posterior sample, so it is exact for the monotone maps).</p>
 <h2>Correlation matrix</h2>{image("correlation.png", "posterior correlations")}
 <h2>Traces</h2>{image("trace.png", "every walker; red line: end of burn-in")}
 <h2>Diagnostics</h2>
-{_table(["walkers", "steps", "burn", "thin", "acceptance", "converged"],
-        [[d['walkers'], d['steps'], d['burn'], d['thin'], f"{d['acceptance_fraction']:.3f}", d['converged']]])}
+{
+        _table(
+            ["walkers", "steps", "burn", "thin", "acceptance", "converged"],
+            [[d["walkers"], d["steps"], d["burn"], d["thin"], f"{d['acceptance_fraction']:.3f}", d["converged"]]],
+        )
+    }
 <p>Converged means a chain of at least 50 integrated autocorrelation times τ after burn-in and split R̂ ≤ 1.01
 (across walker groups and chain halves) for every parameter.</p>
 <h2>Priors</h2>{priors}<h3>Fixed</h3>{fixed}

@@ -30,9 +30,7 @@ def summarize(measurements: Measurements) -> str:
     ]
     for index, name in enumerate(m.channel_names):
         v = m.values if m.channels == 1 else m.values[:, index]
-        lines.append(
-            f"{name:<13} {_range(v)} 1/sr  (median {np.median(v):.4g}; {int(np.sum(v <= 0))} ≤ 0)"
-        )
+        lines.append(f"{name:<13} {_range(v)} 1/sr  (median {np.median(v):.4g}; {int(np.sum(v <= 0))} ≤ 0)")
     if m.stderr is None:
         lines.append("stderr        none (χ² will not be absolute)")
     else:
@@ -76,8 +74,16 @@ def plot_slices(measurements: Measurements, path, *, protect=()) -> Path:
             x, y = signed[pick][order], values[pick][order]
             axes.plot(x, y, "-", color=colour, lw=0.8, alpha=0.7)
             if error is not None:
-                axes.errorbar(x, y, yerr=error[pick][order], fmt="o", ms=2.5, color=colour,
-                              elinewidth=0.6, label=f"θi = {theta:g}°")
+                axes.errorbar(
+                    x,
+                    y,
+                    yerr=error[pick][order],
+                    fmt="o",
+                    ms=2.5,
+                    color=colour,
+                    elinewidth=0.6,
+                    label=f"θi = {theta:g}°",
+                )
             else:
                 axes.plot(x, y, "o", ms=2.5, color=colour, label=f"θi = {theta:g}°")
             axes.axvline(theta, color=colour, lw=0.5, ls=":")

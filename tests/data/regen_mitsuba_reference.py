@@ -51,9 +51,8 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import mitsuba as mi
+import numpy as np
 
 VARIANT = "scalar_rgb"
 mi.set_variant(VARIANT)
@@ -70,15 +69,24 @@ BSDF_ANISO = ((0.1, 0.4),)
 # microfacet normals (θ, φ) in degrees: θ = 0 once, two small θ (where the
 # narrow Beckmann lobe is not yet flushed to zero), several θ at three φ, and
 # one point in the third quadrant
-NORMALS_DEG = [(0.0, 0.0), (4.0, 0.0), (6.0, 120.0)] + [
-    (theta, phi) for theta in (10.0, 25.0, 40.0, 55.0, 70.0, 80.0) for phi in (0.0, 37.0, 90.0)
-] + [(33.0, 200.0)]
+NORMALS_DEG = (
+    [(0.0, 0.0), (4.0, 0.0), (6.0, 120.0)]
+    + [(theta, phi) for theta in (10.0, 25.0, 40.0, 55.0, 70.0, 80.0) for phi in (0.0, 37.0, 90.0)]
+    + [(33.0, 200.0)]
+)
 
 # directions v for G1 (θ, φ) in degrees, and the light direction whose half
 # vector with v is used as m (so v·m > 0)
 G1_V_DEG = [
-    (0.0, 0.0), (15.0, 0.0), (30.0, 45.0), (45.0, 90.0), (60.0, 10.0),
-    (70.0, 135.0), (75.0, 250.0), (80.0, 0.0), (85.0, 300.0),
+    (0.0, 0.0),
+    (15.0, 0.0),
+    (30.0, 45.0),
+    (45.0, 90.0),
+    (60.0, 10.0),
+    (70.0, 135.0),
+    (75.0, 250.0),
+    (80.0, 0.0),
+    (85.0, 300.0),
 ]
 G1_PARTNER_DEG = (20.0, 180.0)
 
@@ -148,6 +156,7 @@ def mitsuba_type(name: str):
 # ---------------------------------------------------------------- closed forms
 # Independent float64 formulas used only to sanity-check what Mitsuba returns.
 
+
 def ggx_d(m, ax, ay):
     m = unit(m)
     return 1.0 / (math.pi * ax * ay * ((m[0] / ax) ** 2 + (m[1] / ay) ** 2 + m[2] ** 2) ** 2)
@@ -189,6 +198,7 @@ def check(name, got, expected, rtol, floor=0.0):
 
 
 # ---------------------------------------------------------------- Mitsuba calls
+
 
 def ndf_values(kind, ax, ay, normals):
     distr = mitsuba_type(kind)
@@ -236,11 +246,15 @@ def g1_aniso_cases():
             g1 = float(d.smith_g1(mi.Vector3f(*v), mi.Vector3f(*m)))
             check(f"GGX aniso G1 α=({ax},{ay}) v={v}", g1, ggx_g1(v, f32(ax), f32(ay)), 1e-5)
             samples.append({"v": v, "m": m, "g1": g1})
-        cases.append({
-            "alpha_u": ax, "alpha_v": ay,
-            "alpha_u_float32": f32(ax), "alpha_v_float32": f32(ay),
-            "samples": samples,
-        })
+        cases.append(
+            {
+                "alpha_u": ax,
+                "alpha_v": ay,
+                "alpha_u_float32": f32(ax),
+                "alpha_v_float32": f32(ay),
+                "samples": samples,
+            }
+        )
     return cases
 
 
@@ -337,13 +351,14 @@ def main():
                 for a in NDF_ALPHAS
             ],
             "ggx": [
-                {"alpha": a, "alpha_float32": f32(a), "values": ndf_values("ggx", a, a, normals)}
-                for a in NDF_ALPHAS
+                {"alpha": a, "alpha_float32": f32(a), "values": ndf_values("ggx", a, a, normals)} for a in NDF_ALPHAS
             ],
             "ggx_aniso": [
                 {
-                    "alpha_u": ax, "alpha_v": ay,
-                    "alpha_u_float32": f32(ax), "alpha_v_float32": f32(ay),
+                    "alpha_u": ax,
+                    "alpha_v": ay,
+                    "alpha_u_float32": f32(ax),
+                    "alpha_v_float32": f32(ay),
                     "values": ndf_values("ggx", ax, ay, normals),
                 }
                 for ax, ay in NDF_ANISO

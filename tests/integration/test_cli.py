@@ -28,8 +28,20 @@ def _one_line_error(err):
 
 def test_synth_then_show(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, out, _ = run(capsys, "synth", "--model", "ggx", "--param", "alpha=0.3", "--noise", "relative=0.02",
-                       "--seed", "5", "--out", "d.csv")
+    code, out, _ = run(
+        capsys,
+        "synth",
+        "--model",
+        "ggx",
+        "--param",
+        "alpha=0.3",
+        "--noise",
+        "relative=0.02",
+        "--seed",
+        "5",
+        "--out",
+        "d.csv",
+    )
     assert code == 0 and "wrote d.csv" in out and "alpha=0.3" in out
     m = brdffit.read_csv("d.csv")
     assert m.metadata["params"]["alpha"] == 0.3 and m.metadata["seed"] == 5
@@ -40,13 +52,31 @@ def test_synth_then_show(tmp_path, capsys, monkeypatch):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
 
-@pytest.mark.parametrize("design,extra", [("hemisphere", ["--theta-i", "10,50", "--step", "10"]),
-                                          ("random", ["--n", "500", "--distribution", "cosine"]),
-                                          ("rusinkiewicz", ["--n-theta-h", "10", "--n-theta-d", "8", "--n-phi-d", "8"])])
+@pytest.mark.parametrize(
+    "design,extra",
+    [
+        ("hemisphere", ["--theta-i", "10,50", "--step", "10"]),
+        ("random", ["--n", "500", "--distribution", "cosine"]),
+        ("rusinkiewicz", ["--n-theta-h", "10", "--n-theta-d", "8", "--n-phi-d", "8"]),
+    ],
+)
 def test_synth_designs_rgb_and_show_without_in_plane_samples(tmp_path, capsys, design, extra):
     out_csv = tmp_path / f"{design}.csv"
-    code, _, err = run(capsys, "synth", "--model", "beckmann+ggx", "--rgb", "--param", "ks_g=0.3",
-                       "--design", design, *extra, "--out", str(out_csv), "--quiet")
+    code, _, err = run(
+        capsys,
+        "synth",
+        "--model",
+        "beckmann+ggx",
+        "--rgb",
+        "--param",
+        "ks_g=0.3",
+        "--design",
+        design,
+        *extra,
+        "--out",
+        str(out_csv),
+        "--quiet",
+    )
     assert code == 0, err
     m = brdffit.read_csv(out_csv)
     assert m.channels == 3 and m.metadata["design"]["kind"] == design
@@ -123,11 +153,23 @@ def test_outputs_never_overwrite_without_force(tmp_path, capsys):
 
 def test_console_script_end_to_end(tmp_path):
     env = dict(os.environ, PYTHONWARNINGS="error")
-    ok = subprocess.run([sys.executable, "-m", "brdffit", "synth", "--out", "x.csv"], cwd=tmp_path, env=env,
-                        capture_output=True, text=True, timeout=300)
+    ok = subprocess.run(
+        [sys.executable, "-m", "brdffit", "synth", "--out", "x.csv"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run([sys.executable, "-m", "brdffit", "show", "nope.csv"], cwd=tmp_path, env=env,
-                         capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [sys.executable, "-m", "brdffit", "show", "nope.csv"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert bad.returncode == 2 and bad.stderr.strip() == "error: nope.csv:0: no such file"
 
 
@@ -144,8 +186,10 @@ def test_shipped_synth_configs_run(tmp_path, capsys, config):
 
 def test_config_values_and_flag_overrides(tmp_path, capsys):
     config = tmp_path / "c.toml"
-    config.write_text('[synth]\nmodel = "ggx"\nseed = 3\n[synth.params]\nalpha = 0.1\nkd = 0.3\n'
-                      '[synth.design]\nkind = "in_plane"\ntheta_i = [20, 40]\n')
+    config.write_text(
+        '[synth]\nmodel = "ggx"\nseed = 3\n[synth.params]\nalpha = 0.1\nkd = 0.3\n'
+        '[synth.design]\nkind = "in_plane"\ntheta_i = [20, 40]\n'
+    )
     out_csv = tmp_path / "o.csv"
     code, _, err = run(capsys, "synth", "--config", str(config), "--param", "alpha=0.4", "--out", str(out_csv))
     assert code == 0, err
@@ -155,15 +199,16 @@ def test_config_values_and_flag_overrides(tmp_path, capsys):
     config.write_text('[synth.design]\nshape = "x"\n')
     code, _, err = run(capsys, "synth", "--config", str(config))
     assert code == 2 and "unknown key design.shape" in _one_line_error(err)
-    config.write_text('model = \n')
+    config.write_text("model = \n")
     code, _, err = run(capsys, "synth", "--config", str(config))
     assert code == 2 and "invalid TOML" in _one_line_error(err)
 
 
 def test_examples_run(tmp_path):
     for script in sorted((CONFIGS.parent / "examples").glob("*.py")):
-        result = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True,
-                                timeout=300)
+        result = subprocess.run(
+            [sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300
+        )
         assert result.returncode == 0, (script.name, result.stderr[-2000:])
 
 
@@ -177,8 +222,10 @@ def test_a_bad_cpu_device_count_is_one_line(tmp_path, capsys, monkeypatch):
 
 def test_the_cli_splits_the_cpu_into_one_device_per_core(tmp_path):
     """In a fresh process (the split must precede JAX's start): BRDFFIT_CPU_DEVICES=3 gives 3 CPU devices."""
-    script = ("import jax, sys\nfrom brdffit.cli import main\nmain(['models'])\n"
-              "print('devices', len(jax.devices('cpu')), file=sys.stderr)")
+    script = (
+        "import jax, sys\nfrom brdffit.cli import main\nmain(['models'])\n"
+        "print('devices', len(jax.devices('cpu')), file=sys.stderr)"
+    )
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"} | {"BRDFFIT_CPU_DEVICES": "3"}
     run_ = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
     assert run_.returncode == 0, run_.stderr[-2000:]

@@ -29,8 +29,29 @@ def _one_line(err):
 @pytest.fixture(scope="module")
 def data_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("fit") / "ggx.csv"
-    assert main(["synth", "--model", "ggx", "--param", "alpha=0.2", "--design", "hemisphere", "--step", "10",
-                 "--phi-step", "30", "--seed", "4", "--out", str(path), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--model",
+                "ggx",
+                "--param",
+                "alpha=0.2",
+                "--design",
+                "hemisphere",
+                "--step",
+                "10",
+                "--phi-step",
+                "30",
+                "--seed",
+                "4",
+                "--out",
+                str(path),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     return path
 
 
@@ -53,24 +74,38 @@ def test_fit_prints_the_report_and_writes_json_of_the_documented_shape(data_file
 
 
 def test_fit_all_prints_a_ranking(data_file, tmp_path, capsys):
-    code, out, _ = run(capsys, "fit", data_file, "--model", "beckmann,ggx,phong", "--json", tmp_path / "all.json",
-                       "--quiet")
+    code, out, _ = run(
+        capsys, "fit", data_file, "--model", "beckmann,ggx,phong", "--json", tmp_path / "all.json", "--quiet"
+    )
     assert code == 0 and "ΔAIC" in out
     ranking = json.loads((tmp_path / "all.json").read_text())["ranking"]
     assert ranking[0]["model"] == "ggx" and len(ranking) == 3
 
 
 def test_fix_loss_and_options(data_file, capsys):
-    code, out, _ = run(capsys, "fit", data_file, "--model", "cook_torrance", "--fix", "f0=0.04", "--loss", "log",
-                       "--theta-max", "80")
+    code, out, _ = run(
+        capsys, "fit", data_file, "--model", "cook_torrance", "--fix", "f0=0.04", "--loss", "log", "--theta-max", "80"
+    )
     assert code == 0 and "f0:" in out and "(fixed)" in out and "loss 'log'" in out
-    code, out, _ = run(capsys, "fit", data_file, "--model", "ggx", "--option", "masking=correlated", "--bound",
-                       "alpha=0.05,0.5", "--init", "alpha=0.4")
+    code, out, _ = run(
+        capsys,
+        "fit",
+        data_file,
+        "--model",
+        "ggx",
+        "--option",
+        "masking=correlated",
+        "--bound",
+        "alpha=0.05,0.5",
+        "--init",
+        "alpha=0.4",
+    )
     assert code == 0 and "masking" in out
 
 
-@pytest.mark.parametrize("config", sorted(CONFIGS.glob("fit_*.toml")) + [CONFIGS / "ngan2005.toml"],
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "config", sorted(CONFIGS.glob("fit_*.toml")) + [CONFIGS / "ngan2005.toml"], ids=lambda p: p.name
+)
 def test_shipped_fit_configs_run(data_file, capsys, config):
     code, out, err = run(capsys, "fit", data_file, "--config", config, "--multistart", "2")
     assert code in (0, 3), err  # a two-lobe model on one-lobe data may legitimately not settle
@@ -153,32 +188,99 @@ def test_demo_writes_a_report_folder(tmp_path, capsys):
 
 def test_posterior_cli_writes_the_report_and_flags_short_chains(tmp_path, capsys):
     data_path = tmp_path / "p.csv"
-    assert main(["synth", "--design", "in_plane", "--theta-i", "10,30,50,70", "--step", "4", "--noise",
-                 "relative=0.03", "--out", str(data_path), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--design",
+                "in_plane",
+                "--theta-i",
+                "10,30,50,70",
+                "--step",
+                "4",
+                "--noise",
+                "relative=0.03",
+                "--out",
+                str(data_path),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     report = tmp_path / "rep"
-    code, out, err = run(capsys, "posterior", data_path, "--model", "beckmann", "--steps", "3000", "--report",
-                         report, "--json", tmp_path / "s.json", "--quiet")
+    code, out, err = run(
+        capsys,
+        "posterior",
+        data_path,
+        "--model",
+        "beckmann",
+        "--steps",
+        "3000",
+        "--report",
+        report,
+        "--json",
+        tmp_path / "s.json",
+        "--quiet",
+    )
     assert code == 0, err
     assert "converged: yes" in out and (report / "report.html").exists()
     summary = json.loads((tmp_path / "s.json").read_text())
     assert summary["diagnostics"]["converged"] is True and "sigma" in summary["params"]
-    code, out, err = run(capsys, "posterior", data_path, "--model", "beckmann", "--steps", "100", "--report",
-                         tmp_path / "short", "--quiet")
+    code, out, err = run(
+        capsys,
+        "posterior",
+        data_path,
+        "--model",
+        "beckmann",
+        "--steps",
+        "100",
+        "--report",
+        tmp_path / "short",
+        "--quiet",
+    )
     assert code == 3 and "NOT CONVERGED" in _one_line(err) and (tmp_path / "short" / "summary.json").exists()
     code, _, err = run(capsys, "posterior", data_path, "--model", "beckmann", "--report", report)
     assert code == 2 and "already exists" in _one_line(err)
     code, _, err = run(capsys, "posterior", data_path, "--report", tmp_path / "x")
     assert code == 2 and "give --model" in _one_line(err)
-    code, _, err = run(capsys, "posterior", data_path, "--model", "beckmann", "--prior", "sigma=wide",
-                       "--report", tmp_path / "y")
+    code, _, err = run(
+        capsys, "posterior", data_path, "--model", "beckmann", "--prior", "sigma=wide", "--report", tmp_path / "y"
+    )
     assert code == 2 and "cannot read prior 'wide'" in _one_line(err)
 
 
 def test_posterior_config_runs(tmp_path, capsys):
     data_path = tmp_path / "g.csv"
-    assert main(["synth", "--model", "ggx", "--design", "in_plane", "--theta-i", "20,50", "--step", "5",
-                 "--out", str(data_path), "--quiet"]) == 0
-    code, out, err = run(capsys, "posterior", data_path, "--config", CONFIGS / "posterior_default.toml",
-                         "--steps", "300", "--json", tmp_path / "g.json", "--quiet")
+    assert (
+        main(
+            [
+                "synth",
+                "--model",
+                "ggx",
+                "--design",
+                "in_plane",
+                "--theta-i",
+                "20,50",
+                "--step",
+                "5",
+                "--out",
+                str(data_path),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    code, out, err = run(
+        capsys,
+        "posterior",
+        data_path,
+        "--config",
+        CONFIGS / "posterior_default.toml",
+        "--steps",
+        "300",
+        "--json",
+        tmp_path / "g.json",
+        "--quiet",
+    )
     assert code in (0, 3), err
     assert json.loads((tmp_path / "g.json").read_text())["priors"]["alpha"] == "log_uniform(0.001, 2)"

@@ -8,17 +8,30 @@ import numpy as np
 import pytest
 
 from brdffit.cli import main
-from brdffit.images import Emitter, load_stack, read_exr, read_stack, stack_geometry, texel_positions, write_exr
+from brdffit.svbrdf import Emitter, load_stack, read_exr, read_stack, stack_geometry, texel_positions, write_exr
 
 
 @pytest.fixture(scope="module")
 def fitted(tmp_path_factory):
     """A 64 × 64 texel, 12-light Beckmann stack with 1 % noise, and its fitted maps."""
     root = tmp_path_factory.mktemp("svbrdf")
-    assert main(["synth-images", "--out", str(root / "stack"), "--size", "64", "--lights", "12",
-                 "--noise", "0.01"]) == 0
-    assert main(["fit-images", str(root / "stack" / "stack.toml"), "--model", "beckmann", "--out",
-                 str(root / "maps"), "--quiet"]) == 0
+    assert (
+        main(["synth-images", "--out", str(root / "stack"), "--size", "64", "--lights", "12", "--noise", "0.01"]) == 0
+    )
+    assert (
+        main(
+            [
+                "fit-images",
+                str(root / "stack" / "stack.toml"),
+                "--model",
+                "beckmann",
+                "--out",
+                str(root / "maps"),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     return root
 
 
@@ -41,13 +54,14 @@ def test_maps_exr_channels_and_json(fitted):
     description = json.loads((fitted / "maps" / "maps.json").read_text())
     assert description["model"] == "beckmann" and description["parameters"] == ["kd", "ks", "sigma"]
     assert description["status_counts"]["converged"] == 64 * 64
-    assert {p.name for p in (fitted / "maps" / "previews").iterdir()} == {"kd.png", "ks.png", "sigma.png",
-                                                                         "status.png"}
+    assert {p.name for p in (fitted / "maps" / "previews").iterdir()} == {"kd.png", "ks.png", "sigma.png", "status.png"}
 
 
 def test_exr_round_trip_keeps_names_and_values(tmp_path):
-    planes = {"alpha": np.linspace(0, 1, 12, dtype=np.float32).reshape(3, 4),
-              "alpha.stderr": np.full((3, 4), 0.25, np.float32)}
+    planes = {
+        "alpha": np.linspace(0, 1, 12, dtype=np.float32).reshape(3, 4),
+        "alpha.stderr": np.full((3, 4), 0.25, np.float32),
+    }
     write_exr(tmp_path / "x.exr", planes)
     back = read_exr(tmp_path / "x.exr")
     assert set(back) == set(planes)
@@ -67,10 +81,24 @@ def test_render_sphere_and_maps(fitted, tmp_path, capsys):
     flat = read_exr(tmp_path / "flat.exr")
     assert next(iter(flat.values())).shape == (64, 64)
     assert main(["synth", "--model", "ggx", "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
-    assert main(["fit", str(tmp_path / "s.csv"), "--model", "ggx", "--json", str(tmp_path / "fit.json"),
-                 "--quiet"]) == 0
-    assert main(["render", str(tmp_path / "fit.json"), "--out", str(tmp_path / "sphere.exr"), "--size", "64",
-                 "--light", "0,0"]) == 0
+    assert (
+        main(["fit", str(tmp_path / "s.csv"), "--model", "ggx", "--json", str(tmp_path / "fit.json"), "--quiet"]) == 0
+    )
+    assert (
+        main(
+            [
+                "render",
+                str(tmp_path / "fit.json"),
+                "--out",
+                str(tmp_path / "sphere.exr"),
+                "--size",
+                "64",
+                "--light",
+                "0,0",
+            ]
+        )
+        == 0
+    )
     sphere = next(iter(read_exr(tmp_path / "sphere.exr").values()))
     assert sphere[0, 0] == 0.0  # background
     centre = sphere[31:33, 31:33].mean()
@@ -108,14 +136,17 @@ def _image(path, shape):
     write_exr(path, planes)
 
 
-@pytest.mark.parametrize("case, message", [
-    ("missing", "no such image"),
-    ("unreadable", "cannot read the image"),
-    ("size", "same size and channels"),
-    ("below", "below the sample's horizon"),
-    ("toml", "invalid TOML"),
-    ("one_image", "at least two"),
-])
+@pytest.mark.parametrize(
+    "case, message",
+    [
+        ("missing", "no such image"),
+        ("unreadable", "cannot read the image"),
+        ("size", "same size and channels"),
+        ("below", "below the sample's horizon"),
+        ("toml", "invalid TOML"),
+        ("one_image", "at least two"),
+    ],
+)
 def test_bad_stacks_exit_2_with_one_line(tmp_path, capsys, case, message):
     folder = tmp_path / case
     folder.mkdir()
@@ -148,10 +179,24 @@ def test_stack_reading_drops_alpha_and_checks_channels(tmp_path):
 def test_other_image_formats_fit(tmp_path, image_format):
     """PNG and TIFF (16-bit, scaled by the brightest pixel) and HDR (RGB) stacks read through OpenImageIO."""
     rgb = ["--rgb"] if image_format == "hdr" else []
-    assert main(["synth-images", "--out", str(tmp_path / "stack"), "--size", "8", "--lights", "12",
-                 "--format", image_format, *rgb]) == 0
-    assert main(["fit-images", str(tmp_path / "stack" / "stack.toml"), "--out", str(tmp_path / "maps"),
-                 "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "synth-images",
+                "--out",
+                str(tmp_path / "stack"),
+                "--size",
+                "8",
+                "--lights",
+                "12",
+                "--format",
+                image_format,
+                *rgb,
+            ]
+        )
+        == 0
+    )
+    assert main(["fit-images", str(tmp_path / "stack" / "stack.toml"), "--out", str(tmp_path / "maps"), "--quiet"]) == 0
     maps = read_exr(tmp_path / "maps" / "params.exr")
     truth = read_exr(tmp_path / "stack" / "truth.exr")
     assert np.abs(maps["sigma"] / truth["sigma"] - 1).max() < 0.05

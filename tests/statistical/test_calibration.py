@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import data_synth
-from brdffit.posterior import posterior
+from brdffit.sampling import posterior
 
 DESIGN = data_synth.make_design("in_plane", theta_i=[10, 30, 50, 70], step=4.0, theta_max=80.0, retro_hole=3.0)
 TRUTH = {"kd": 0.15, "ks": 0.6, "sigma": 0.25}

@@ -30,8 +30,11 @@ DESIGN = data_synth.make_design("in_plane", theta_i=[10, 30, 50, 70], step=3.0, 
 TRUTH = {"kd": 0.15, "ks": 0.6, "sigma": 0.25}
 
 
-NOISE = {"chi2": data_synth.Noise(relative=0.03), "log": data_synth.Noise(relative=0.03),
-         "absolute": data_synth.Noise(gaussian=0.01)}
+NOISE = {
+    "chi2": data_synth.Noise(relative=0.03),
+    "log": data_synth.Noise(relative=0.03),
+    "absolute": data_synth.Noise(gaussian=0.01),
+}
 
 
 def _coverage(n_datasets, loss, first_seed=1000):
@@ -77,8 +80,12 @@ def test_batch_coverage_over_2000_problems():
     stderr = 0.01 * clean + 1e-6
     values = clean + stderr * rng.standard_normal(clean.shape)
     wi, wo = brdffit.geometry.directions_from_degrees(*angles)
-    problems = brdffit.problems_from_arrays(np.broadcast_to(np.asarray(wi), (n, samples, 3)),
-                                            np.broadcast_to(np.asarray(wo), (n, samples, 3)), values, stderr=stderr)
+    problems = brdffit.problems_from_arrays(
+        np.broadcast_to(np.asarray(wi), (n, samples, 3)),
+        np.broadcast_to(np.asarray(wo), (n, samples, 3)),
+        values,
+        stderr=stderr,
+    )
     result = brdffit.fit_batch(problems, "beckmann")
     sd = np.sqrt(0.68 * 0.32 / n)
     for k, name in enumerate(("kd", "ks", "sigma")):

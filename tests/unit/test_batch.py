@@ -12,7 +12,8 @@ import pytest
 
 import brdffit
 import data_synth
-from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA, _bucket
+from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA
+from brdffit.batch._solve import _bucket
 
 TRUTHS = [
     {"kd": 0.20, "ks": 0.60, "sigma": 0.15},
@@ -83,8 +84,7 @@ def test_arrays_with_shared_directions_and_masks():
 def test_a_metal_holds_kd_at_its_bound():
     """kd → 0: the coordinate runs off, the straggler pass holds kd = 0 exactly (as brdffit.fit does)."""
     metal = _measurements({"kd": 0.0, "ks": 0.8, "sigma": 0.2}, 150, 3)
-    result = brdffit.fit_batch([metal, _measurements(TRUTHS[0], 150, 4)], "beckmann", loss="absolute",
-                               max_steps=40)
+    result = brdffit.fit_batch([metal, _measurements(TRUTHS[0], 150, 4)], "beckmann", loss="absolute", max_steps=40)
     assert result.status[1] == CONVERGED
     assert result.status[0] in (CONVERGED, AT_BOUND)
     assert result["kd"][0] < 1e-6
@@ -94,8 +94,12 @@ def test_a_metal_holds_kd_at_its_bound():
 def test_an_exponent_over_its_wide_range_is_not_at_a_bound():
     """Blinn–Phong n in [0, 10⁶] through a logit: n = 40 sits at u ≈ −10, far from the bound in n itself."""
     design = data_synth.make_design("random", n=150, distribution="cosine", seed=5).limited(theta_max=85.0)
-    data = [data_synth.synthesize("blinn_phong", {"kd": 0.2, "ks": 0.6, "n": n}, design,
-                                  data_synth.Noise(relative=0.01), seed=6 + k) for k, n in enumerate((40.0, 400.0))]
+    data = [
+        data_synth.synthesize(
+            "blinn_phong", {"kd": 0.2, "ks": 0.6, "n": n}, design, data_synth.Noise(relative=0.01), seed=6 + k
+        )
+        for k, n in enumerate((40.0, 400.0))
+    ]
     result = brdffit.fit_batch(data, "blinn_phong")
     assert list(result.status) == [CONVERGED, CONVERGED]
     assert np.all(np.isfinite(result.stderr[:, result.names.index("n")]))
@@ -119,8 +123,9 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match="no measurements"):
         brdffit.problems_from_measurements([])
     with pytest.raises(ValueError, match="stderr must be finite"):
-        brdffit.problems_from_arrays(np.tile([0, 0, 1.0], (5, 1)), np.tile([0, 0, 1.0], (5, 1)), np.ones((2, 5)),
-                                     stderr=np.zeros((2, 5)))
+        brdffit.problems_from_arrays(
+            np.tile([0, 0, 1.0], (5, 1)), np.tile([0, 0, 1.0], (5, 1)), np.ones((2, 5)), stderr=np.zeros((2, 5))
+        )
     with pytest.raises(ValueError, match="starts must be"):
         brdffit.fit_batch([m], "beckmann", starts=np.ones((2, 3)))
 
@@ -156,13 +161,19 @@ def test_two_devices_equal_one(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
     outputs = {}
     for label, flags in (("two", None), ("one", "--xla_force_host_platform_device_count=1")):
-        source = SHARDED if flags is None else SHARDED.replace(
-            'os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"',
-            f'os.environ["XLA_FLAGS"] = "{flags}"').replace("== 2, jax.devices()", "== 1")
+        source = (
+            SHARDED
+            if flags is None
+            else SHARDED.replace(
+                'os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"',
+                f'os.environ["XLA_FLAGS"] = "{flags}"',
+            ).replace("== 2, jax.devices()", "== 1")
+        )
         script.write_text(source)
         out = tmp_path / f"{label}.npy"
-        run = subprocess.run([sys.executable, str(script), str(out)], env=env, capture_output=True, text=True,
-                             timeout=240)
+        run = subprocess.run(
+            [sys.executable, str(script), str(out)], env=env, capture_output=True, text=True, timeout=240
+        )
         assert run.returncode == 0, run.stderr[-2000:]
         assert run.stdout.strip() == ("2" if flags is None else "1")
         outputs[label] = np.load(out)

@@ -77,20 +77,24 @@ def test_anisotropy_round_trips():
     np.testing.assert_allclose(back_a, a[keep], rtol=1e-12, atol=1e-13)
 
 
-@pytest.mark.parametrize("call", [
-    lambda: cv.beckmann_sigma_to_alpha(-0.1),
-    lambda: cv.beckmann_sigma_to_blinn_phong_exponent(1.5),
-    lambda: cv.alphas_to_gltf_anisotropy(0.1, 0.2),  # αt < αb: rotate instead
-    lambda: cv.alphas_to_gltf_anisotropy(1.5, 0.2),
-    lambda: cv.gltf_anisotropy_to_alphas(1.2, 0.5),
-    lambda: cv.materialx_alphas_to_roughness_anisotropy(0.9, 0.01),  # ratio 90 > 50
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: cv.beckmann_sigma_to_alpha(-0.1),
+        lambda: cv.beckmann_sigma_to_blinn_phong_exponent(1.5),
+        lambda: cv.alphas_to_gltf_anisotropy(0.1, 0.2),  # αt < αb: rotate instead
+        lambda: cv.alphas_to_gltf_anisotropy(1.5, 0.2),
+        lambda: cv.gltf_anisotropy_to_alphas(1.2, 0.5),
+        lambda: cv.materialx_alphas_to_roughness_anisotropy(0.9, 0.01),  # ratio 90 > 50
+    ],
+)
 def test_invalid_inputs_raise(call):
     with pytest.raises(ValueError):
         call()
 
 
 # -- measured accuracy ---------------------------------------------------------------------
+
 
 def _projected_l1(ndf_a, ndf_b, scale):
     """∫ |Da − Db| (N·h) dω_h / ∫ Db (N·h) dω_h with conftest's graded rule and brdffit's NDFs."""
@@ -115,8 +119,9 @@ def _gaussian_error(m):
 
 @pytest.mark.parametrize("sigma", [0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0])
 def test_blinn_phong_error_matches_independent_quadrature(sigma):
-    assert math.isclose(cv.measure_error("blinn_phong_exponent_to_beckmann_sigma", sigma), _bp_error(sigma),
-                        rel_tol=1e-3)
+    assert math.isclose(
+        cv.measure_error("blinn_phong_exponent_to_beckmann_sigma", sigma), _bp_error(sigma), rel_tol=1e-3
+    )
 
 
 @pytest.mark.parametrize("m", [0.01, 0.1, 0.2, 0.5, 1.0])
@@ -191,16 +196,19 @@ def test_every_conversion_is_documented():
     assert {c.exact for c in cv.CONVERSIONS.values()} == {True, False}
 
 
-@pytest.mark.parametrize("lobe,params,expected", [
-    ("beckmann", {"sigma": 0.2}, (0.2, 0.2)),
-    ("ggx", {"alpha": 0.3}, (0.3, 0.3)),
-    ("ggx_aniso", {"alpha_x": 0.1, "alpha_y": 0.4}, (0.1, 0.4)),
-    ("ward", {"alpha_x": 0.2, "alpha_y": 0.1}, (0.2, 0.1)),
-    ("blinn_phong", {"n": 48.0}, (0.2, 0.2)),
-    ("phong", {"n": 12.0}, (0.2, 0.2)),
-    ("gaussian", {"m": 0.15}, (0.15, 0.15)),
-    ("cook_torrance", {"sigma": 0.3, "f0": 0.04}, (0.3, 0.3)),
-    ("heidrich_seidel", {"s": 12.0}, (1.0, 0.2)),
-])
+@pytest.mark.parametrize(
+    "lobe,params,expected",
+    [
+        ("beckmann", {"sigma": 0.2}, (0.2, 0.2)),
+        ("ggx", {"alpha": 0.3}, (0.3, 0.3)),
+        ("ggx_aniso", {"alpha_x": 0.1, "alpha_y": 0.4}, (0.1, 0.4)),
+        ("ward", {"alpha_x": 0.2, "alpha_y": 0.1}, (0.2, 0.1)),
+        ("blinn_phong", {"n": 48.0}, (0.2, 0.2)),
+        ("phong", {"n": 12.0}, (0.2, 0.2)),
+        ("gaussian", {"m": 0.15}, (0.15, 0.15)),
+        ("cook_torrance", {"sigma": 0.3, "f0": 0.04}, (0.3, 0.3)),
+        ("heidrich_seidel", {"s": 12.0}, (1.0, 0.2)),
+    ],
+)
 def test_equivalent_beckmann_sigma(lobe, params, expected):
     np.testing.assert_allclose(cv.equivalent_beckmann_sigma(lobe, params), expected, rtol=1e-12)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import brdffit
-from brdffit import Measurements, MeasurementFileError, read_csv, write_csv
+from brdffit import MeasurementFileError, Measurements, read_csv, write_csv
 
 HEADER = "theta_i,phi_i,theta_o,phi_o,value,stderr\n"
 
@@ -16,8 +16,16 @@ def _write(tmp_path, text, name="m.csv"):
 
 
 def test_round_trip_mono_with_metadata(tmp_path):
-    m = Measurements([10, 20.5], [0, 0], [15, 25], [180, 180], [1.5, 2.25], [0.1, 0.2], [1, 0.5],
-                     metadata={"model": "ggx", "params": {"alpha": 0.2}, "seed": 3, "note": "text: with colon"})
+    m = Measurements(
+        [10, 20.5],
+        [0, 0],
+        [15, 25],
+        [180, 180],
+        [1.5, 2.25],
+        [0.1, 0.2],
+        [1, 0.5],
+        metadata={"model": "ggx", "params": {"alpha": 0.2}, "seed": 3, "note": "text: with colon"},
+    )
     path = write_csv(m, tmp_path / "out.csv")
     back = read_csv(path)
     for name in ("theta_i", "phi_i", "theta_o", "phi_o", "values", "stderr", "weight"):
@@ -35,7 +43,9 @@ def test_round_trip_rgb_is_exact(tmp_path, rng):
 
 
 def test_comments_blank_lines_spaces_and_metadata(tmp_path):
-    text = "# free comment\n# key: 1.5\n\n theta_i , phi_i,theta_o,phi_o,value\n# inside comment\n0, 0, 10, 180, 0.5\n\n"
+    text = (
+        "# free comment\n# key: 1.5\n\n theta_i , phi_i,theta_o,phi_o,value\n# inside comment\n0, 0, 10, 180, 0.5\n\n"
+    )
     m = read_csv(_write(tmp_path, text))
     assert len(m) == 1 and m.metadata == {"key": 1.5} and m.stderr is None
 

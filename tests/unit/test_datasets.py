@@ -16,15 +16,18 @@ ARCHIVES = Path(__file__).resolve().parents[3] / "shared" / "data" / "nbrdf"
 
 def random_pairs(rng, n, lower=0.0):
     """Random direction pairs over the whole sphere (some below the horizon) when lower < 0."""
+
     def draw():
         z = rng.uniform(lower, 1.0, n)
         phi = rng.uniform(0, 2 * np.pi, n)
         s = np.sqrt(1 - z * z)
         return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=-1)
+
     return draw(), draw()
 
 
 # -- NBRDF --------------------------------------------------------------------------
+
 
 def test_collections_and_names():
     assert len(nbrdf.names("merl")) == 100 and len(nbrdf.names("rgl")) == 51 and len(nbrdf.names("nielsen")) == 8
@@ -41,8 +44,9 @@ def test_reference_values():
     reference = json.loads((DATA / "nbrdf_reference.json").read_text())
     assert len(reference["points"]) >= 10
     for point in reference["points"]:
-        value = nbrdf.load(point["material"]).evaluate(point["theta_i"], point["phi_i"], point["theta_o"],
-                                                        point["phi_o"])[0]
+        value = nbrdf.load(point["material"]).evaluate(
+            point["theta_i"], point["phi_i"], point["theta_o"], point["phi_o"]
+        )[0]
         np.testing.assert_allclose(value, point["rgb"], rtol=1e-12, atol=1e-300, err_msg=point["material"])
 
 
@@ -108,6 +112,7 @@ def test_measure_is_a_virtual_gonioreflectometer():
 
 # -- MERL .binary -------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def merl_file(tmp_path_factory):
     material = nbrdf.load("merl/gold-metallic-paint")
@@ -142,19 +147,26 @@ def test_merl_round_trip(merl_file, rng):
 
 def test_merl_indexing_follows_brdfread():
     half = np.pi / 2
-    i, j, k = merl.cell_index(np.array([0.0, -1e-9, half, 0.5 * half, 1e-4]), np.array([0.0, half, 2.0, 0.3, 0.0]),
-                              np.array([0.0, -0.1, np.pi, -np.pi + 1e-9, 3.0]))
+    i, j, k = merl.cell_index(
+        np.array([0.0, -1e-9, half, 0.5 * half, 1e-4]),
+        np.array([0.0, half, 2.0, 0.3, 0.0]),
+        np.array([0.0, -0.1, np.pi, -np.pi + 1e-9, 3.0]),
+    )
     assert list(i) == [0, 0, 89, int(np.sqrt(0.5 * 8100)), int(np.sqrt(1e-4 / half * 8100))]
     assert list(j) == [0, 89, 89, int(0.3 / half * 90), 0]
     # φd < 0 folds by +π (reciprocity); φd = π clamps to 179
     assert list(k) == [0, int((np.pi - 0.1) / np.pi * 180), 179, 0, int(3.0 / np.pi * 180)]
 
 
-@pytest.mark.parametrize("cut,match", [(lambda raw: raw[:-8], "truncated: 34,992,004 bytes"),
-                                       (lambda raw: raw[:6], "shorter than its 12-byte header"),
-                                       (lambda raw: raw + b"\0" * 8, "too long"),
-                                       (lambda raw: struct.pack("<3i", 90, 90, 360) + raw[12:],
-                                        r"header dimensions \(90, 90, 360\)")])
+@pytest.mark.parametrize(
+    "cut,match",
+    [
+        (lambda raw: raw[:-8], "truncated: 34,992,004 bytes"),
+        (lambda raw: raw[:6], "shorter than its 12-byte header"),
+        (lambda raw: raw + b"\0" * 8, "too long"),
+        (lambda raw: struct.pack("<3i", 90, 90, 360) + raw[12:], r"header dimensions \(90, 90, 360\)"),
+    ],
+)
 def test_merl_rejects_bad_files(merl_file, tmp_path, cut, match):
     bad = tmp_path / "bad.binary"
     bad.write_bytes(cut(merl_file[2].read_bytes()))
@@ -174,11 +186,12 @@ def test_merl_writer_refuses_bad_tables(tmp_path):
 
 # -- published tables -------------------------------------------------------------
 
+
 @pytest.mark.parametrize("table", published.TABLES)
 def test_every_line_of_every_table_parses(table):
     fits = published.read_table(table)
     path = Path(published.__file__).parent / "data" / "published_fits" / f"{table}.fit"
-    lines = [l for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
+    lines = [line for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
     assert len(fits) == len(lines) == (86 if table.startswith("ngan") else 100)
     assert len({f.material for f in fits}) == len(fits)
     merl_names = {n.split("/", 1)[1] for n in nbrdf.names("merl")}
@@ -198,9 +211,13 @@ def test_parser_reports_bad_lines():
     good = "x = Aggregate(Lambertian(albedo = [0.1, 0.2, 0.3]), NganWard(albedo = [1, 2, 3], roughness = 0.1))"
     fit = published.parse_line(good)
     assert fit.params == {"albedo": [1.0, 2.0, 3.0], "roughness": 0.1} and fit.diffuse == (0.1, 0.2, 0.3)
-    for bad, match in [(good[:-1], "expected"), (good.replace("Lambertian", "Diffuse"), "Lambertian"),
-                       (good.replace("[0.1, 0.2, 0.3]", "[0.1, 0.2]"), r"\[r, g, b\]"),
-                       (good + " extra", "unexpected"), (good.replace("0.1,", "0.1;"), "cannot read")]:
+    for bad, match in [
+        (good[:-1], "expected"),
+        (good.replace("Lambertian", "Diffuse"), "Lambertian"),
+        (good.replace("[0.1, 0.2, 0.3]", "[0.1, 0.2]"), r"\[r, g, b\]"),
+        (good + " extra", "unexpected"),
+        (good.replace("0.1,", "0.1;"), "cannot read"),
+    ]:
         with pytest.raises(published.TableError, match=match):
             published.parse_line(bad, "t.fit", 7)
 
@@ -209,8 +226,12 @@ EXACT = ["ngan_cooktorrance", "ngan_ward", "ngan_blinnphong"]
 
 
 def _angles(wi, wo):
-    return [np.rad2deg(np.arccos(wi[:, 2])), np.rad2deg(np.arctan2(wi[:, 1], wi[:, 0])),
-            np.rad2deg(np.arccos(wo[:, 2])), np.rad2deg(np.arctan2(wo[:, 1], wo[:, 0]))]
+    return [
+        np.rad2deg(np.arccos(wi[:, 2])),
+        np.rad2deg(np.arctan2(wi[:, 1], wi[:, 0])),
+        np.rad2deg(np.arccos(wo[:, 2])),
+        np.rad2deg(np.arctan2(wo[:, 1], wo[:, 0])),
+    ]
 
 
 @pytest.mark.parametrize("table", EXACT)
@@ -260,14 +281,16 @@ def lobe_albedo(fn, theta_i_deg=30.0, n_rho=400, n_psi=96):
     rho, drho = np.deg2rad(25.0) * u**3, np.deg2rad(25.0) * 3 * u**2 / n_rho
     psi = 2 * np.pi * (np.arange(n_psi) + 0.5) / n_psi
     r, s = np.meshgrid(rho, psi, indexing="ij")
-    wo = (np.cos(r)[..., None] * mirror + np.sin(r)[..., None] * (np.cos(s)[..., None] * e1
-                                                                  + np.sin(s)[..., None] * e2)).reshape(-1, 3)
+    wo = (
+        np.cos(r)[..., None] * mirror + np.sin(r)[..., None] * (np.cos(s)[..., None] * e1 + np.sin(s)[..., None] * e2)
+    ).reshape(-1, 3)
     weight = (np.sin(r) * drho[:, None] * 2 * np.pi / n_psi).ravel() * np.clip(wo[:, 2], 0, None)
     return np.sum(fn(np.broadcast_to(wi, wo.shape), wo) * weight[:, None], axis=0)
 
 
-@pytest.mark.parametrize("material", ["blue-acrylic", "black-obsidian", "silicon-nitrade", "alum-bronze", "delrin",
-                                      "gold-metallic-paint2"])
+@pytest.mark.parametrize(
+    "material", ["blue-acrylic", "black-obsidian", "silicon-nitrade", "alum-bronze", "delrin", "gold-metallic-paint2"]
+)
 def test_published_highlights_match_the_nbrdf(material):
     """The highlight energy (lobe albedo at θi = 30°, diffuse removed) of every converted table is within
     a factor of 3.5 of the material's NBRDF; NganBlinnPhong only when read as a half-vector lobe.
@@ -279,9 +302,12 @@ def test_published_highlights_match_the_nbrdf(material):
     for table in EXACT:
         fit = published.fits_by_material(table)[material]
         kd = np.asarray(fit.diffuse) / np.pi
-        reference = lobe_albedo(lambda a, b: m.brdf(a, b) - kd)[1]
-        ratio = lobe_albedo(lambda a, b: published.evaluate(fit, a, b) - kd)[1] / reference
+        reference = lobe_albedo(lambda a, b, kd=kd: m.brdf(a, b) - kd)[1]
+        ratio = lobe_albedo(lambda a, b, fit=fit, kd=kd: published.evaluate(fit, a, b) - kd)[1] / reference
         assert 1 / 3.5 < ratio < 3.5, (table, ratio)
         if table == "ngan_blinnphong":
-            mirror = lobe_albedo(lambda a, b: published.evaluate(fit, a, b, blinn_phong="mirror") - kd)[1] / reference
+            mirror = (
+                lobe_albedo(lambda a, b, fit=fit, kd=kd: published.evaluate(fit, a, b, blinn_phong="mirror") - kd)[1]
+                / reference
+            )
             assert mirror < 0.4 and ratio / mirror > 2.5, (ratio, mirror)

@@ -39,13 +39,18 @@ SCHEMAS = DATA / "gltf"
 
 def material(model, params, channels=1, options=None, name="material"):
     """A FittedMaterial from values, as a fit JSON would hold them."""
-    data = {"model": model, "channels": channels, "options": options or {},
-            "params": {k: {"value": v, "stderr": 0.01} for k, v in params.items()},
-            "statistics": {"converged": True}}
+    data = {
+        "model": model,
+        "channels": channels,
+        "options": options or {},
+        "params": {k: {"value": v, "stderr": 0.01} for k, v in params.items()},
+        "statistics": {"converged": True},
+    }
     return from_dict(data, name)
 
 
 # -- glTF schema validation -----------------------------------------------------------------
+
 
 def _registry():
     from referencing import Registry, Resource
@@ -53,7 +58,8 @@ def _registry():
 
     return Registry().with_resources(
         (p.name, Resource.from_contents(json.loads(p.read_text(encoding="utf-8")), default_specification=DRAFT4))
-        for p in SCHEMAS.glob("*.schema.json"))
+        for p in SCHEMAS.glob("*.schema.json")
+    )
 
 
 # The root rules glTF.schema.json states for the properties brdffit writes
@@ -72,8 +78,10 @@ ROOT = {
     },
     "additionalProperties": False,
 }
-EXTENSION_SCHEMAS = {"KHR_materials_specular": "material.KHR_materials_specular.schema.json",
-                     "KHR_materials_anisotropy": "material.KHR_materials_anisotropy.schema.json"}
+EXTENSION_SCHEMAS = {
+    "KHR_materials_specular": "material.KHR_materials_specular.schema.json",
+    "KHR_materials_anisotropy": "material.KHR_materials_anisotropy.schema.json",
+}
 
 
 def validate_gltf(document: dict) -> None:
@@ -81,8 +89,10 @@ def validate_gltf(document: dict) -> None:
     from jsonschema import Draft4Validator
 
     registry = _registry()
-    errors = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
-              for e in Draft4Validator(ROOT, registry=registry).iter_errors(document)]
+    errors = [
+        f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
+        for e in Draft4Validator(ROOT, registry=registry).iter_errors(document)
+    ]
     used = set(document.get("extensionsUsed", []))
     for k, mat in enumerate(document.get("materials", [])):
         for name, ext in (mat.get("extensions") or {}).items():
@@ -90,8 +100,10 @@ def validate_gltf(document: dict) -> None:
                 errors.append(f"materials/{k}: extension {name} not in extensionsUsed")
             if name in EXTENSION_SCHEMAS:
                 schema = json.loads((SCHEMAS / EXTENSION_SCHEMAS[name]).read_text(encoding="utf-8"))
-                errors += [f"materials/{k}/extensions/{name}: {e.message}"
-                           for e in Draft4Validator(schema, registry=registry).iter_errors(ext)]
+                errors += [
+                    f"materials/{k}/extensions/{name}: {e.message}"
+                    for e in Draft4Validator(schema, registry=registry).iter_errors(ext)
+                ]
         pbr = mat.get("pbrMetallicRoughness", {})
         for key in ("baseColorTexture", "metallicRoughnessTexture"):
             if key in pbr and not pbr[key].get("index", 0) < len(document.get("textures", [])):
@@ -112,10 +124,16 @@ def test_validator_rejects_invalid_documents():
         {"asset": {"version": "2.0"}, "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1]}}]},
         {"asset": {"version": "2.0"}, "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {}}}]},
         {"asset": {"version": "2.0"}, "materials": [{"extensions": {"KHR_materials_specular": {}}}]},
-        {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_specular"],
-         "materials": [{"extensions": {"KHR_materials_specular": {"specularFactor": 2.0}}}]},
-        {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_anisotropy"],
-         "materials": [{"extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": -0.1}}}]},
+        {
+            "asset": {"version": "2.0"},
+            "extensionsUsed": ["KHR_materials_specular"],
+            "materials": [{"extensions": {"KHR_materials_specular": {"specularFactor": 2.0}}}],
+        },
+        {
+            "asset": {"version": "2.0"},
+            "extensionsUsed": ["KHR_materials_anisotropy"],
+            "materials": [{"extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": -0.1}}}],
+        },
         {"asset": {"version": "2.0"}, "images": [{"name": "no uri"}]},
     ]
     for document in bad:
@@ -125,8 +143,19 @@ def test_validator_rejects_invalid_documents():
 
 # -- an independent glTF appendix B -----------------------------------------------------------
 
-def _gltf_reference(wi, wo, base_color, metallic, roughness, specular=None, specular_color=None,
-                    anisotropy=None, rotation=0.0, correlated=False):
+
+def _gltf_reference(
+    wi,
+    wo,
+    base_color,
+    metallic,
+    roughness,
+    specular=None,
+    specular_color=None,
+    anisotropy=None,
+    rotation=0.0,
+    correlated=False,
+):
     """glTF 2.0 appendix B ('complete model', separable V) with KHR_materials_specular / anisotropy, in numpy.
 
     Transcribed from the specification and the extensions' README
@@ -140,9 +169,13 @@ def _gltf_reference(wi, wo, base_color, metallic, roughness, specular=None, spec
     if anisotropy is None:
         d = alpha**2 / (np.pi * (nh**2 * (alpha**2 - 1) + 1) ** 2)
         if correlated:
-            v = 0.5 / (nl * np.sqrt(nv**2 * (1 - alpha**2) + alpha**2) + nv * np.sqrt(nl**2 * (1 - alpha**2) + alpha**2))
+            v = 0.5 / (
+                nl * np.sqrt(nv**2 * (1 - alpha**2) + alpha**2) + nv * np.sqrt(nl**2 * (1 - alpha**2) + alpha**2)
+            )
         else:
-            v = 1.0 / ((nl + np.sqrt(alpha**2 + (1 - alpha**2) * nl**2)) * (nv + np.sqrt(alpha**2 + (1 - alpha**2) * nv**2)))
+            v = 1.0 / (
+                (nl + np.sqrt(alpha**2 + (1 - alpha**2) * nl**2)) * (nv + np.sqrt(alpha**2 + (1 - alpha**2) * nv**2))
+            )
     else:
         at, ab = alpha + anisotropy**2 * (1 - alpha), alpha
         t = np.array([math.cos(rotation), math.sin(rotation), 0.0])
@@ -180,19 +213,31 @@ def _random_pairs(n, seed=3, theta_max=80.0):
     return draw(), draw()
 
 
-@pytest.mark.parametrize("case", [
-    {"base_color": [0.6], "metallic": 0.3, "roughness": 0.5},
-    {"base_color": [0.8, 0.4, 0.2], "metallic": 0.0, "roughness": 0.3, "specular": 0.7,
-     "specular_color": [10.0, 30.0, 2.0]},
-    {"base_color": [0.5], "metallic": 0.6, "roughness": 0.4, "anisotropy": 0.7, "rotation": 0.4},
-    {"base_color": [0.6], "metallic": 0.3, "roughness": 0.5, "correlated": True},
-])
+@pytest.mark.parametrize(
+    "case",
+    [
+        {"base_color": [0.6], "metallic": 0.3, "roughness": 0.5},
+        {
+            "base_color": [0.8, 0.4, 0.2],
+            "metallic": 0.0,
+            "roughness": 0.3,
+            "specular": 0.7,
+            "specular_color": [10.0, 30.0, 2.0],
+        },
+        {"base_color": [0.5], "metallic": 0.6, "roughness": 0.4, "anisotropy": 0.7, "rotation": 0.4},
+        {"base_color": [0.6], "metallic": 0.3, "roughness": 0.5, "correlated": True},
+    ],
+)
 def test_gltf_model_is_appendix_b(case):
     wi, wo = _random_pairs(400)
     channels = len(case["base_color"])
-    target = gltf.GltfModel(channels=channels, specular="specular" in case, anisotropic="anisotropy" in case,
-                            rotation=case.get("rotation", 0.0),
-                            masking="correlated" if case.get("correlated") else gltf.APPENDIX_B)
+    target = gltf.GltfModel(
+        channels=channels,
+        specular="specular" in case,
+        anisotropic="anisotropy" in case,
+        rotation=case.get("rotation", 0.0),
+        masking="correlated" if case.get("correlated") else gltf.APPENDIX_B,
+    )
     values = dict(zip(target.channel_names("base_color"), case["base_color"]))
     values.update(metallic=case["metallic"], roughness=case["roughness"])
     if "specular" in case:
@@ -200,8 +245,9 @@ def test_gltf_model_is_appendix_b(case):
         values.update(zip(target.channel_names("specular_color"), case["specular_color"]))
     if "anisotropy" in case:
         values["anisotropy"] = case["anisotropy"]
-    got = rf.target_values(target, values, rf.Directions(wi, wo, np.ones(len(wi)), np.zeros(len(wi), int),
-                                                         np.ones(len(wi))))
+    got = rf.target_values(
+        target, values, rf.Directions(wi, wo, np.ones(len(wi)), np.zeros(len(wi), int), np.ones(len(wi)))
+    )
     np.testing.assert_allclose(got, _gltf_reference(wi, wo, **case), rtol=1e-10)
 
 
@@ -219,8 +265,15 @@ def test_gltf_exact_for_ggx_through_khr_materials_specular():
     pbr = m["pbrMetallicRoughness"]
     assert pbr["metallicFactor"] == 0.0 and math.isclose(pbr["roughnessFactor"], math.sqrt(0.3))
     wi, wo = _random_pairs(300)
-    reference = _gltf_reference(wi, wo, pbr["baseColorFactor"][0], 0.0, pbr["roughnessFactor"],
-                                spec["specularFactor"], spec["specularColorFactor"])[:, 0]
+    reference = _gltf_reference(
+        wi,
+        wo,
+        pbr["baseColorFactor"][0],
+        0.0,
+        pbr["roughnessFactor"],
+        spec["specularFactor"],
+        spec["specularColorFactor"],
+    )[:, 0]
     theta_i, phi_i = np.degrees(np.arccos(wi[:, 2])), np.degrees(np.arctan2(wi[:, 1], wi[:, 0]))
     theta_o, phi_o = np.degrees(np.arccos(wo[:, 2])), np.degrees(np.arctan2(wo[:, 1], wo[:, 0]))
     fitted = brdffit.evaluate("ggx", mat.params, theta_i, phi_i, theta_o, phi_o)
@@ -260,24 +313,35 @@ def test_gltf_refit_reports_a_real_residual():
 
 def test_gltf_anisotropy_extension_json_validates():
     target = gltf.GltfModel(channels=3, specular=True, anisotropic=True, rotation=math.pi / 2)
-    values = {"base_color_r": 0.5, "base_color_g": 0.4, "base_color_b": 0.3, "metallic": 0.2, "roughness": 0.4,
-              "specular": 0.8, "specular_color_r": 25.0, "specular_color_g": 20.0, "specular_color_b": 1.0,
-              "anisotropy": 0.6}
+    values = {
+        "base_color_r": 0.5,
+        "base_color_g": 0.4,
+        "base_color_b": 0.3,
+        "metallic": 0.2,
+        "roughness": 0.4,
+        "specular": 0.8,
+        "specular_color_r": 25.0,
+        "specular_color_g": 20.0,
+        "specular_color_b": 1.0,
+        "anisotropy": 0.6,
+    }
     mat, used = gltf.material_json(target, values, "m", {"generator": "test"})
     assert used == ["KHR_materials_anisotropy", "KHR_materials_specular"]
-    assert mat["extensions"]["KHR_materials_anisotropy"] == {"anisotropyStrength": 0.6,
-                                                            "anisotropyRotation": math.pi / 2}
+    assert mat["extensions"]["KHR_materials_anisotropy"] == {
+        "anisotropyStrength": 0.6,
+        "anisotropyRotation": math.pi / 2,
+    }
     validate_gltf({"asset": {"version": "2.0"}, "extensionsUsed": used, "materials": [mat]})
 
 
 def test_gltf_has_no_path_for_mixtures():
-    mat = material("beckmann+beckmann", {"kd": 0.1, "ks": 0.5, "sigma_0": 0.1, "sigma_1": 0.4, "w_0": 0.5,
-                                         "w_1": 0.5})
+    mat = material("beckmann+beckmann", {"kd": 0.1, "ks": 0.5, "sigma_0": 0.1, "sigma_1": 0.4, "w_0": 0.5, "w_1": 0.5})
     with pytest.raises(ValueError, match="no export path to gltf.*one\\s+specular lobe"):
         gltf.plan(mat)
 
 
 # -- Mitsuba -----------------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def mi():
@@ -312,15 +376,30 @@ def _mitsuba_brdf(mi, bsdf, dirs):
 def _lobe_relative_error(f_mitsuba, material_, dirs):
     f, specular = rf.source_values(material_.model, material_.params, dirs)
     lobe = specular >= 0.01 * specular.max(axis=0)
-    return float(np.max(np.abs(f_mitsuba[:, :f.shape[1]] - f)[lobe] / f[lobe]))
+    return float(np.max(np.abs(f_mitsuba[:, : f.shape[1]] - f)[lobe] / f[lobe]))
 
 
 EXACT_MITSUBA = [
     ("beckmann", {"kd": 0.2, "ks": 0.6, "sigma": 0.15}, 1, 1e-2),
     ("ggx", {"kd": 0.1, "ks": 0.5, "alpha": 0.3}, 1, 1e-5),
     ("ggx_aniso", {"kd": 0.1, "ks": 0.5, "alpha_x": 0.08, "alpha_y": 0.35}, 1, 1e-5),
-    ("beckmann+ggx", {"kd_r": 0.1, "kd_g": 0.2, "kd_b": 0.05, "ks_r": 0.5, "ks_g": 0.4, "ks_b": 0.6,
-                      "sigma_0": 0.05, "alpha_1": 0.4, "w_0": 0.3, "w_1": 0.7}, 3, 1e-2),
+    (
+        "beckmann+ggx",
+        {
+            "kd_r": 0.1,
+            "kd_g": 0.2,
+            "kd_b": 0.05,
+            "ks_r": 0.5,
+            "ks_g": 0.4,
+            "ks_b": 0.6,
+            "sigma_0": 0.05,
+            "alpha_1": 0.4,
+            "w_0": 0.3,
+            "w_1": 0.7,
+        },
+        3,
+        1e-2,
+    ),
 ]
 
 
@@ -381,8 +460,9 @@ def test_blend_tree_reproduces_the_sum():
 
 
 def test_mitsuba_rgb_reflectance_above_one_has_no_path():
-    mat = material("ggx", {"kd_r": 0.6, "kd_g": 0.5, "kd_b": 0.5, "ks_r": 0.7, "ks_g": 0.5, "ks_b": 0.5,
-                           "alpha": 0.3}, channels=3)
+    mat = material(
+        "ggx", {"kd_r": 0.6, "kd_g": 0.5, "kd_b": 0.5, "ks_r": 0.7, "ks_g": 0.5, "ks_b": 0.5, "alpha": 0.3}, channels=3
+    )
     with pytest.raises(ValueError, match="no export path to mitsuba.*RGB reflectances"):
         mitsuba.plan(mat)
     mono = mitsuba.plan(material("ggx", {"kd": 0.6, "ks": 0.7, "alpha": 0.3}))
@@ -396,6 +476,7 @@ def test_mitsuba_has_no_path_for_a_rotated_thread():
 
 
 # -- MaterialX ---------------------------------------------------------------------------------
+
 
 def _mtlx_reference(document: str, wi, wo):
     """Evaluate the exported MaterialX network independently: Lambert + GGX (height-correlated G at √(αx αy))."""
@@ -435,8 +516,12 @@ def _mtlx_reference(document: str, wi, wo):
 
 
 def test_materialx_exact_for_correlated_ggx():
-    mat = material("ggx", {"kd_r": 0.3, "kd_g": 0.2, "kd_b": 0.1, "ks_r": 0.6, "ks_g": 0.5, "ks_b": 0.4,
-                           "alpha": 0.25}, channels=3, options={"masking": "correlated"})
+    mat = material(
+        "ggx",
+        {"kd_r": 0.3, "kd_g": 0.2, "kd_b": 0.1, "ks_r": 0.6, "ks_g": 0.5, "ks_b": 0.4, "alpha": 0.25},
+        channels=3,
+        options={"masking": "correlated"},
+    )
     result = materialx.plan(mat)
     assert result.exact and result.metrics["rel_rms"] < 1e-12
     text = materialx.to_mtlx(result)
@@ -464,9 +549,23 @@ def test_materialx_refit_of_separable_ggx_is_measured_and_valid(tmp_path):
 
 def test_materialx_document_validates_against_the_node_definitions(tmp_path):
     mx = pytest.importorskip("MaterialX", reason="optional: pip install materialx to validate against its library")
-    mat = material("ggx+ggx", {"kd_r": 0.1, "kd_g": 0.2, "kd_b": 0.3, "ks_r": 0.5, "ks_g": 0.4, "ks_b": 0.3,
-                               "alpha_0": 0.1, "alpha_1": 0.3, "w_0": 0.4, "w_1": 0.6}, channels=3,
-                   options={"masking": "correlated"})  # exact: two lobes, three added BSDFs
+    mat = material(
+        "ggx+ggx",
+        {
+            "kd_r": 0.1,
+            "kd_g": 0.2,
+            "kd_b": 0.3,
+            "ks_r": 0.5,
+            "ks_g": 0.4,
+            "ks_b": 0.3,
+            "alpha_0": 0.1,
+            "alpha_1": 0.3,
+            "w_0": 0.4,
+            "w_1": 0.6,
+        },
+        channels=3,
+        options={"masking": "correlated"},
+    )  # exact: two lobes, three added BSDFs
     path = materialx.write(materialx.plan(mat), tmp_path / "m.mtlx")
     doc = mx.createDocument()
     mx.readFromXmlFile(doc, str(path))
@@ -479,24 +578,32 @@ def test_materialx_document_validates_against_the_node_definitions(tmp_path):
 
 # -- fit JSON reading ----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("data,match", [
-    ({"params": {}}, "no \"model\""),
-    ({"model": "phong_plus", "params": {}}, "unknown model"),
-    ({"model": "ggx", "params": {"kd": {"value": 0.1}, "ks": {"value": 0.5}}}, "missing parameter.*alpha"),
-    ({"model": "ggx", "params": {"kd": 0.1, "ks": 0.5, "alpha": "wide"}}, "alpha is not a finite number"),
-    ({"model": "ggx", "params": {"kd": 0.1, "ks": 0.5, "alpha": 7.0}}, "alpha"),
-    ({"model": "ggx", "channels": 2, "params": {}}, "channels"),
-    ({"ranking": [], "fits": {}}, "no successful fit"),
-])
+
+@pytest.mark.parametrize(
+    "data,match",
+    [
+        ({"params": {}}, 'no "model"'),
+        ({"model": "phong_plus", "params": {}}, "unknown model"),
+        ({"model": "ggx", "params": {"kd": {"value": 0.1}, "ks": {"value": 0.5}}}, "missing parameter.*alpha"),
+        ({"model": "ggx", "params": {"kd": 0.1, "ks": 0.5, "alpha": "wide"}}, "alpha is not a finite number"),
+        ({"model": "ggx", "params": {"kd": 0.1, "ks": 0.5, "alpha": 7.0}}, "alpha"),
+        ({"model": "ggx", "channels": 2, "params": {}}, "channels"),
+        ({"ranking": [], "fits": {}}, "no successful fit"),
+    ],
+)
 def test_bad_fit_json(data, match):
     with pytest.raises(ValueError, match=match):
         from_dict(data, "fit.json")
 
 
 def test_fit_result_and_comparison_json_are_read():
-    comparison = {"ranking": [{"model": "ggx"}], "fits": {
-        "ggx": {"model": "ggx", "params": {"kd": {"value": 0.1}, "ks": {"value": 0.5}, "alpha": {"value": 0.2}}},
-        "beckmann": {"model": "beckmann", "params": {"kd": 0.1, "ks": 0.5, "sigma": 0.2}}}}
+    comparison = {
+        "ranking": [{"model": "ggx"}],
+        "fits": {
+            "ggx": {"model": "ggx", "params": {"kd": {"value": 0.1}, "ks": {"value": 0.5}, "alpha": {"value": 0.2}}},
+            "beckmann": {"model": "beckmann", "params": {"kd": 0.1, "ks": 0.5, "sigma": 0.2}},
+        },
+    }
     assert from_dict(comparison).model.name == "ggx"
     assert from_dict(comparison, model="beckmann").params["sigma"] == 0.2
     with pytest.raises(ValueError, match="no fit of 'ward'"):
@@ -506,6 +613,7 @@ def test_fit_result_and_comparison_json_are_read():
 
 
 # -- SVBRDF maps → glTF texture set ------------------------------------------------------------------
+
 
 def write_maps(folder: Path, width=3, height=2, seed=1):
     """A maps folder as the SVBRDF fit writes it: maps.json + params.exr (OpenImageIO, float32)."""
@@ -525,8 +633,18 @@ def write_maps(folder: Path, width=3, height=2, seed=1):
     out = oiio.ImageOutput.create(str(folder / "params.exr"))
     assert out.open(str(folder / "params.exr"), spec) and out.write_image(data)
     out.close()
-    (folder / "maps.json").write_text(json.dumps({"model": "ggx", "channels": 1, "options": {}, "width": width,
-                                                  "height": height, "parameters": ["kd", "ks", "alpha"]}))
+    (folder / "maps.json").write_text(
+        json.dumps(
+            {
+                "model": "ggx",
+                "channels": 1,
+                "options": {},
+                "width": width,
+                "height": height,
+                "parameters": ["kd", "ks", "alpha"],
+            }
+        )
+    )
     return {"kd": kd, "ks": ks, "alpha": alpha}
 
 
@@ -561,18 +679,30 @@ def test_maps_export_to_gltf_texture_set(tmp_path):
     np.testing.assert_allclose(maps_module.srgb_encode(base_exr), base_png, atol=0.5 / 255 + 1e-6)
     # each texel's stored values are a refit of that texel: check one against a single refit, and its error
     error = _read(out / "refit_error.exr")[..., 0]
-    texel = material("ggx", {"kd": float(maps.values["kd"][1, 2]), "ks": float(maps.values["ks"][1, 2]),
-                             "alpha": float(maps.values["alpha"][1, 2])})
+    texel = material(
+        "ggx",
+        {
+            "kd": float(maps.values["kd"][1, 2]),
+            "ks": float(maps.values["ks"][1, 2]),
+            "alpha": float(maps.values["alpha"][1, 2]),
+        },
+    )
     rough = exr[1, 2, 1]
     metal = exr[1, 2, 2]
     color = base_exr[1, 2, 0]
     dirs = rf.directions([(truth["alpha"].min(),) * 2, (truth["alpha"].max(),) * 2], **maps_module.TEXEL_DIRECTIONS)
     target = gltf.GltfModel(channels=1)
-    again = rf.compare(target, {"base_color": color, "metallic": metal, "roughness": rough}, texel.model,
-                       texel.params, dirs)
+    again = rf.compare(
+        target, {"base_color": color, "metallic": metal, "roughness": rough}, texel.model, texel.params, dirs
+    )
     assert math.isclose(again["rel_rms"], error[1, 2], rel_tol=1e-3, abs_tol=1e-5)
-    single = rf.refit(target, texel.model, texel.params, dirs,
-                      [{"base_color": 0.3, "metallic": m, "roughness": 0.5} for m in (0.02, 0.5, 0.98)])
+    single = rf.refit(
+        target,
+        texel.model,
+        texel.params,
+        dirs,
+        [{"base_color": 0.3, "metallic": m, "roughness": 0.5} for m in (0.02, 0.5, 0.98)],
+    )
     assert single.metrics["rel_rms"] >= error[1, 2] - 0.01  # the batch found as good a minimum
     extras = document["materials"][0]["extras"]["brdffit"]
     assert extras["expected_error"]["rel_rms_max"] == pytest.approx(float(error.max()), rel=1e-6)

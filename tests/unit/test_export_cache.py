@@ -7,14 +7,15 @@ import pytest
 
 import brdffit
 import data_synth
-from brdffit import _export_cache
+from brdffit import _caches as _export_cache
 
 
 @pytest.fixture
 def measurements():
     design = data_synth.make_design("random", n=300, distribution="cosine", seed=3).limited(theta_max=85.0)
-    return data_synth.synthesize("beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design,
-                                 data_synth.Noise(relative=0.01), seed=4)
+    return data_synth.synthesize(
+        "beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design, data_synth.Noise(relative=0.01), seed=4
+    )
 
 
 def test_exported_solver_gives_the_traced_result(measurements, tmp_path):

@@ -12,8 +12,9 @@ import brdffit
 import data_synth
 from brdffit import FitError
 
-DESIGN = data_synth.make_design("hemisphere", theta_i=[0, 15, 30, 45, 60, 75], theta_step=5.0, phi_step=15.0,
-                                theta_max=80.0, retro_hole=3.0)
+DESIGN = data_synth.make_design(
+    "hemisphere", theta_i=[0, 15, 30, 45, 60, 75], theta_step=5.0, phi_step=15.0, theta_max=80.0, retro_hole=3.0
+)
 TRUTHS = {
     "phong": {"kd": 0.1, "ks": 0.5, "n": 40.0},
     "blinn_phong": {"kd": 0.1, "ks": 0.5, "n": 60.0},
@@ -95,8 +96,9 @@ def test_fixed_parameters_and_bounds():
 
 
 def test_a_metal_drives_kd_to_its_bound_and_it_is_flagged():
-    data = data_synth.synthesize("ggx", {"kd": 0.0, "ks": 0.9, "alpha": 0.2}, DESIGN,
-                                 data_synth.Noise(relative=0.01), seed=1)
+    data = data_synth.synthesize(
+        "ggx", {"kd": 0.0, "ks": 0.9, "alpha": 0.2}, DESIGN, data_synth.Noise(relative=0.01), seed=1
+    )
     result = brdffit.fit(data, "ggx")
     assert result.values["kd"] < 1e-5
     assert result.at_bound == {"kd": "lower"} and result.stderr["kd"] is None
@@ -128,8 +130,9 @@ def test_masks_and_weights_drop_samples():
     kept = np.sum((data.theta_i <= 60) & (data.theta_o <= 60))
     assert masked.statistics["n_samples"] < kept
     weights = np.where(data.theta_i == 75, 0.0, 1.0)
-    weighted = brdffit.Measurements(data.theta_i, data.phi_i, data.theta_o, data.phi_o, data.values, data.stderr,
-                                    weights)
+    weighted = brdffit.Measurements(
+        data.theta_i, data.phi_i, data.theta_o, data.phi_o, data.values, data.stderr, weights
+    )
     assert brdffit.fit(weighted, "beckmann").statistics["n_samples"] == int(np.sum(data.theta_i != 75))
 
 
@@ -145,16 +148,26 @@ def test_mixture_labels_are_ordered_and_weights_sum_to_one():
 def test_degenerate_pairs_are_flagged():
     # two lobes of nearly the same roughness: weights and roughnesses trade off
     design = data_synth.make_design("hemisphere", theta_i=[0, 30, 60], theta_step=5.0, phi_step=30.0)
-    data = data_synth.synthesize("beckmann+beckmann", {"sigma_0": 0.2, "sigma_1": 0.23, "w_0": 0.5}, design,
-                                 data_synth.Noise(relative=0.01), seed=0)
+    data = data_synth.synthesize(
+        "beckmann+beckmann",
+        {"sigma_0": 0.2, "sigma_1": 0.23, "w_0": 0.5},
+        design,
+        data_synth.Noise(relative=0.01),
+        seed=0,
+    )
     result = brdffit.fit(data, "beckmann+beckmann")
     assert ("sigma_0", "w_0") in [(a, b) for a, b, _ in result.degenerate_pairs]
     assert "nearly degenerate" in result.report()
     # near normal incidence Schlick's F is ≈ f0 everywhere: only ks·f0 is measured, and the solver
     # creeps along that valley: the result says so instead of claiming convergence
     design = data_synth.make_design("in_plane", theta_i=[0, 5, 10], step=2.0, theta_max=25.0)
-    data = data_synth.synthesize("cook_torrance", {"kd": 0.1, "ks": 0.8, "sigma": 0.2, "f0": 0.3}, design,
-                                 data_synth.Noise(relative=0.01), seed=0)
+    data = data_synth.synthesize(
+        "cook_torrance",
+        {"kd": 0.1, "ks": 0.8, "sigma": 0.2, "f0": 0.3},
+        design,
+        data_synth.Noise(relative=0.01),
+        seed=0,
+    )
     result = brdffit.fit(data, "cook_torrance", throw=False)
     assert ("ks", "f0") in [(a, b) for a, b, _ in result.degenerate_pairs]
     assert result.values["sigma"] == pytest.approx(0.2, rel=0.01)

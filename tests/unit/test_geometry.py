@@ -29,11 +29,13 @@ def test_rusinkiewicz_round_trip(rng):
     phi_d = rng.uniform(-np.pi + 0.01, np.pi - 0.01, 500)
     phi_h = rng.uniform(-np.pi + 0.01, np.pi - 0.01, 500)
     wi, wo = geometry.rusinkiewicz_to_directions(theta_h, theta_d, phi_d, phi_h)
-    np.testing.assert_allclose(np.asarray(geometry.half_vector(wi, wo)),
-                               np.asarray(geometry.direction(theta_h, phi_h)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(geometry.half_vector(wi, wo)), np.asarray(geometry.direction(theta_h, phi_h)), atol=1e-12
+    )
     # θd is the angle between ωi and h
-    np.testing.assert_allclose(np.arccos(np.sum(np.asarray(wi) * np.asarray(geometry.half_vector(wi, wo)), -1)),
-                               theta_d, atol=1e-7)
+    np.testing.assert_allclose(
+        np.arccos(np.sum(np.asarray(wi) * np.asarray(geometry.half_vector(wi, wo)), -1)), theta_d, atol=1e-7
+    )
     back = geometry.directions_to_rusinkiewicz(wi, wo)
     for got, expected in zip(back, (theta_h, phi_h, theta_d, phi_d)):
         np.testing.assert_allclose(np.asarray(got), expected, atol=1e-7)

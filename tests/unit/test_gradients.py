@@ -67,17 +67,30 @@ def _hard_directions(rng, n):
     special_i, special_o = [], []
     up, x, y = np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     horizon = np.array([np.cos(0.3), np.sin(0.3), 0.0])
-    for a, b in [(up, up), (x, up), (up, x), (horizon, horizon), (horizon, -horizon), (x, -x), (x, x),
-                 (up, -up), (y, up), (np.array([0.6, 0, 0.8]), np.array([-0.6, 0, 0.8])),
-                 (np.array([0.6, 0, 0.8]), np.array([0.6, 0, 0.8])), (np.array([1, 0, 1e-15]) / 1.0, up)]:
+    for a, b in [
+        (up, up),
+        (x, up),
+        (up, x),
+        (horizon, horizon),
+        (horizon, -horizon),
+        (x, -x),
+        (x, x),
+        (up, -up),
+        (y, up),
+        (np.array([0.6, 0, 0.8]), np.array([-0.6, 0, 0.8])),
+        (np.array([0.6, 0, 0.8]), np.array([0.6, 0, 0.8])),
+        (np.array([1, 0, 1e-15]) / 1.0, up),
+    ]:
         special_i.append(a)
         special_o.append(b)
     return np.concatenate([v, special_i]), np.concatenate([w, special_o])
 
 
-EXTREMES = {"lower": lambda p: p.lower if p.lower > 0 or p.kind != "exponent" else 0.0,
-            "default": lambda p: p.default,
-            "upper": lambda p: p.upper if np.isfinite(p.upper) else 1e3}
+EXTREMES = {
+    "lower": lambda p: p.lower if p.lower > 0 or p.kind != "exponent" else 0.0,
+    "default": lambda p: p.default,
+    "upper": lambda p: p.upper if np.isfinite(p.upper) else 1e3,
+}
 
 
 @pytest.mark.parametrize("where", list(EXTREMES))
@@ -105,7 +118,10 @@ def test_no_nan_in_values_or_gradients(name, where, rng):
 
 def test_models_jit_and_vmap_over_parameters():
     model = brdffit.models.get("ggx")
-    wi, wo = direction(jnp.array([0.3, 0.6]), jnp.array([0.0, 0.0])), direction(jnp.array([0.3, 0.5]), jnp.array([np.pi, np.pi]))
+    wi, wo = (
+        direction(jnp.array([0.3, 0.6]), jnp.array([0.0, 0.0])),
+        direction(jnp.array([0.3, 0.5]), jnp.array([np.pi, np.pi])),
+    )
     alphas = jnp.linspace(0.05, 1.0, 7)
     batched = jax.jit(jax.vmap(lambda a: model.brdf({"kd": 0.1, "ks": 1.0, "alpha": a}, wi, wo)))(alphas)
     one = [model.brdf({"kd": 0.1, "ks": 1.0, "alpha": a}, wi, wo) for a in alphas]

@@ -48,8 +48,9 @@ def test_reciprocity(name, options, rng):
 def test_ggx_aniso_with_equal_alphas_is_ggx(masking, rng):
     ti, pi = random_hemisphere(rng, 1000)
     to, po = random_hemisphere(rng, 1000)
-    aniso = brdffit.evaluate(brdffit.models.get("ggx_aniso", masking=masking),
-                             {"alpha_x": 0.37, "alpha_y": 0.37}, ti, pi, to, po)
+    aniso = brdffit.evaluate(
+        brdffit.models.get("ggx_aniso", masking=masking), {"alpha_x": 0.37, "alpha_y": 0.37}, ti, pi, to, po
+    )
     iso = brdffit.evaluate(brdffit.models.get("ggx", masking=masking), {"alpha": 0.37}, ti, pi, to, po)
     np.testing.assert_allclose(aniso, iso, rtol=1e-12)
 
@@ -60,15 +61,22 @@ def test_equal_alphas_are_rotation_invariant_and_unequal_are_not(name, rng):
     to, po = random_hemisphere(rng, 1000)
     turn = 73.0
     iso = {"alpha_x": 0.3, "alpha_y": 0.3}
-    np.testing.assert_allclose(brdffit.evaluate(name, iso, ti, pi, to, po),
-                               brdffit.evaluate(name, iso, ti, pi + turn, to, po + turn), rtol=1e-12)
+    np.testing.assert_allclose(
+        brdffit.evaluate(name, iso, ti, pi, to, po),
+        brdffit.evaluate(name, iso, ti, pi + turn, to, po + turn),
+        rtol=1e-12,
+    )
     aniso = {"alpha_x": 0.1, "alpha_y": 0.4}
-    assert not np.allclose(brdffit.evaluate(name, aniso, ti, pi, to, po),
-                           brdffit.evaluate(name, aniso, ti, pi + turn, to, po + turn))
+    assert not np.allclose(
+        brdffit.evaluate(name, aniso, ti, pi, to, po), brdffit.evaluate(name, aniso, ti, pi + turn, to, po + turn)
+    )
     # a quarter turn swaps the roles of αx and αy
     swapped = {"alpha_x": 0.4, "alpha_y": 0.1}
-    np.testing.assert_allclose(brdffit.evaluate(name, aniso, ti, pi, to, po),
-                               brdffit.evaluate(name, swapped, ti, pi + 90, to, po + 90), rtol=1e-10)
+    np.testing.assert_allclose(
+        brdffit.evaluate(name, aniso, ti, pi, to, po),
+        brdffit.evaluate(name, swapped, ti, pi + 90, to, po + 90),
+        rtol=1e-10,
+    )
 
 
 def test_zero_below_the_horizon():
@@ -98,8 +106,9 @@ def _brute_force_albedo(model, params, theta_i, scale):
     return np.sum(f * wo[:, 2] * w)
 
 
-@pytest.mark.parametrize("name,params", [("beckmann", {"sigma": 0.4}), ("ggx", {"alpha": 0.25}),
-                                          ("ward", {"alpha_x": 0.2, "alpha_y": 0.5})])
+@pytest.mark.parametrize(
+    "name,params", [("beckmann", {"sigma": 0.4}), ("ggx", {"alpha": 0.25}), ("ward", {"alpha_x": 0.2, "alpha_y": 0.5})]
+)
 def test_directional_albedo_matches_an_independent_quadrature(name, params):
     params = dict(params, kd=0.0, ks=1.0)
     for theta_i in (0.0, 45.0, 75.0):
@@ -167,8 +176,10 @@ def test_beckmann_lambda_derivative_is_the_analytic_one():
         for sigma in (0.05, 0.3, 1.2):
             grad = jax.vmap(jax.grad(models.beckmann_lambda, argnums=1), (0, None))(jnp.asarray(cos_theta), sigma)
             step = 1e-6 * sigma
-            central = (np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma + step))
-                       - np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma - step))) / (2 * step)
+            central = (
+                np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma + step))
+                - np.asarray(models.beckmann_lambda(jnp.asarray(cos_theta), sigma - step))
+            ) / (2 * step)
             a = cos_theta / np.sqrt(1 - cos_theta**2) / sigma
             analytic = np.where(a < 8, -np.exp(-a * a) / (2 * np.sqrt(np.pi) * a * a) * (-a / sigma), 0.0)
             np.testing.assert_allclose(np.asarray(grad), analytic, rtol=1e-12, atol=1e-300)

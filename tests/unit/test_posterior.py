@@ -16,8 +16,8 @@ from scipy.special import erfc
 
 import brdffit
 import data_synth
-from brdffit.posterior import _arguments, posterior, split_rhat, walker_log_probability
-from brdffit.priors import Prior, parse_prior
+from brdffit.sampling import Prior, parse_prior, posterior, split_rhat, walker_log_probability
+from brdffit.sampling._logprob import likelihood_arguments as _arguments
 
 DESIGN = data_synth.make_design("in_plane", theta_i=[10, 30, 50, 70], step=3.0, theta_max=80.0, retro_hole=3.0)
 TRUTH = {"kd": 0.15, "ks": 0.6, "sigma": 0.25}
@@ -63,8 +63,8 @@ def test_log_probability_matches_an_independent_numpy_computation(data, sampled,
 
 def _target_of(post):
     # rebuild the same target the sampler used
-    from brdffit.fit import Layout
-    from brdffit.posterior import Target
+    from brdffit.fitting import Layout
+    from brdffit.sampling import Target
 
     model = post.model
     bounds = {p.name: (p.lower, p.upper) for p in model.param_specs}
@@ -78,8 +78,18 @@ def _target_of(post):
 def test_outside_the_prior_support_is_minus_infinity_never_nan(data, sampled, constant_data):
     target = _target_of(sampled)
     _, args = _arguments(data, "gaussian", False, None)
-    bad = np.array([[-0.1, 0.5, 0.2], [0.1, -1.0, 0.2], [0.1, 0.5, 0.0], [0.1, 0.5, 5.0], [1.5, 0.5, 0.2],
-                    [np.nan, 0.5, 0.2], [0.1, np.inf, 0.2], [0.1, 0.5, -np.inf]])
+    bad = np.array(
+        [
+            [-0.1, 0.5, 0.2],
+            [0.1, -1.0, 0.2],
+            [0.1, 0.5, 0.0],
+            [0.1, 0.5, 5.0],
+            [1.5, 0.5, 0.2],
+            [np.nan, 0.5, 0.2],
+            [0.1, np.inf, 0.2],
+            [0.1, 0.5, -np.inf],
+        ]
+    )
     with jax.enable_x64(True):
         values = walker_log_probability(target, args, constant_data)(bad)
     assert np.all(values == -np.inf)
@@ -89,10 +99,18 @@ def test_known_linear_gaussian_posterior():
     # only kd free (ks, σ fixed): f = kd/π + const is linear in kd, the prior flat and wide, so the
     # posterior is N(μ, s²) with s² = 1/Σ(1/(π σ_i))², μ the weighted least-squares estimate
     data = data_synth.synthesize("beckmann", TRUTH, DESIGN, data_synth.Noise(gaussian=0.05), seed=5)
-    post = posterior(data, "beckmann", priors={"ks": 0.6, "sigma": 0.25, "kd": "uniform(0, 1)"}, steps=4000,
-                     walkers=16, progress=False, seed=1)
-    lobe = brdffit.evaluate("beckmann", {"kd": 0.0, "ks": 0.6, "sigma": 0.25}, data.theta_i, data.phi_i,
-                            data.theta_o, data.phi_o)
+    post = posterior(
+        data,
+        "beckmann",
+        priors={"ks": 0.6, "sigma": 0.25, "kd": "uniform(0, 1)"},
+        steps=4000,
+        walkers=16,
+        progress=False,
+        seed=1,
+    )
+    lobe = brdffit.evaluate(
+        "beckmann", {"kd": 0.0, "ks": 0.6, "sigma": 0.25}, data.theta_i, data.phi_i, data.theta_o, data.phi_o
+    )
     w = 1.0 / data.stderr**2
     x = np.full(len(data), 1.0 / np.pi)
     variance = 1.0 / np.sum(w * x * x)
@@ -128,8 +146,13 @@ def test_too_short_chain_is_not_converged(data):
 
 def test_degenerate_problem_is_flagged():
     design = data_synth.make_design("in_plane", theta_i=[0, 5, 10], step=2.0, theta_max=25.0)
-    data = data_synth.synthesize("cook_torrance", {"kd": 0.1, "ks": 0.8, "sigma": 0.2, "f0": 0.3}, design,
-                                 data_synth.Noise(relative=0.01), seed=0)
+    data = data_synth.synthesize(
+        "cook_torrance",
+        {"kd": 0.1, "ks": 0.8, "sigma": 0.2, "f0": 0.3},
+        design,
+        data_synth.Noise(relative=0.01),
+        seed=0,
+    )
     post = posterior(data, "cook_torrance", steps=1500, progress=False)
     assert ("ks", "f0") in [(a, b) for a, b, _ in post.degenerate_pairs()]
     assert any("nearly degenerate" in w for w in post.warnings())
@@ -145,8 +168,9 @@ def test_nuisance_scale_without_stderr(data):
 
 
 def test_student_t_and_priors_and_errors(data):
-    post = posterior(data, "beckmann", likelihood="student_t", priors={"sigma": "gaussian(0.25, 0.05)"},
-                     steps=600, progress=False)
+    post = posterior(
+        data, "beckmann", likelihood="student_t", priors={"sigma": "gaussian(0.25, 0.05)"}, steps=600, progress=False
+    )
     assert post.priors["sigma"] == "gaussian(0.25, 0.05)"
     with pytest.raises(ValueError, match="unknown likelihood"):
         posterior(data, "beckmann", likelihood="cauchy")
@@ -180,7 +204,7 @@ SHARDED = textwrap.dedent("""
     import sys
     import jax, numpy as np
     import brdffit, data_synth
-    module = sys.modules["brdffit.posterior"]
+    module = sys.modules["brdffit.sampling._logprob"]
     module.SHARD_WALKERS_ON_CPU = True  # the multi-GPU path, on two CPU devices
     module.CONSTANT_DATA_FROM = int(sys.argv[3])  # 0: the data as constants of the program
     original = module.walker_log_probability
@@ -213,8 +237,13 @@ def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
     chains = {}
     for count, constant_from in ((1, 10**9), (2, 10**9), (2, 0)):
         out = tmp_path / f"{count}-{constant_from}.npy"
-        run = subprocess.run([sys.executable, str(script), str(out), str(count), str(constant_from)], env=env,
-                             capture_output=True, text=True, timeout=240)
+        run = subprocess.run(
+            [sys.executable, str(script), str(out), str(count), str(constant_from)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
         assert run.returncode == 0, run.stderr[-2000:]
         assert run.stdout.split()[-2:] == [str(constant_from == 0), "sharded" if count == 2 else "<lambda>"]
         chains[count, constant_from] = np.load(out)
@@ -244,8 +273,16 @@ def test_report_folder_is_complete_and_html_embeds_every_image(sampled, data, tm
 
     out = write_posterior_report(sampled, data, tmp_path / "rep")
     names = {p.name for p in out.iterdir()}
-    assert {"report.html", "summary.json", "corner.png", "trace.png", "predictive.png", "correlation.png",
-            "chain.npz", "posterior.nc"} <= names
+    assert {
+        "report.html",
+        "summary.json",
+        "corner.png",
+        "trace.png",
+        "predictive.png",
+        "correlation.png",
+        "chain.npz",
+        "posterior.nc",
+    } <= names
     text = (out / "report.html").read_text()
 
     class Images(html.parser.HTMLParser):
@@ -265,8 +302,13 @@ def test_report_folder_is_complete_and_html_embeds_every_image(sampled, data, tm
 
 def test_fixed_mixture_weights_are_held():
     design = data_synth.make_design("hemisphere", theta_i=[0, 30, 60], theta_step=10.0, phi_step=30.0)
-    data = data_synth.synthesize("beckmann+beckmann", {"sigma_0": 0.1, "sigma_1": 0.4, "w_0": 0.3}, design,
-                                 data_synth.Noise(relative=0.02), seed=0)
+    data = data_synth.synthesize(
+        "beckmann+beckmann",
+        {"sigma_0": 0.1, "sigma_1": 0.4, "w_0": 0.3},
+        design,
+        data_synth.Noise(relative=0.02),
+        seed=0,
+    )
     post = posterior(data, "beckmann+beckmann", priors={"w_0": 0.3}, steps=200, progress=False)
     assert post.fixed["w_0"] == 0.3 and post.fixed["w_1"] == pytest.approx(0.7)
     assert "w_0" not in post.names and not post.derived
@@ -274,8 +316,10 @@ def test_fixed_mixture_weights_are_held():
         posterior(data, "beckmann+beckmann", priors={"w_0": "uniform(0, 1)"}, steps=50, progress=False)
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_setaffinity") or len(os.sched_getaffinity(0)) < 2,
-                    reason="needs Linux thread affinities and two cores")
+@pytest.mark.skipif(
+    not hasattr(os, "sched_setaffinity") or len(os.sched_getaffinity(0)) < 2,
+    reason="needs Linux thread affinities and two cores",
+)
 def test_one_core_pins_every_thread_then_restores_them():
     """Every thread on one core inside; nested entries share the pinning; after the outermost exit (here by an
     exception) each thread has its affinity back, and a thread started inside gets the process's."""

@@ -11,9 +11,7 @@ import numpy as np
 import pytest
 
 import brdffit
-from brdffit.datasets import nbrdf, published
-
-from tests.conftest import compare_published_module
+from brdffit.datasets import comparison, nbrdf, published
 
 from .test_datasets import lobe_albedo
 
@@ -40,16 +38,23 @@ def below_horizon_pairs(rng, n=500):
         phi = rng.uniform(0, 2 * np.pi, n)
         s = np.sqrt(1 - z * z)
         return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=-1)
+
     above, below = draw(0.0, 1.0), draw(-1.0, 0.0)
     return np.concatenate([above, below, below]), np.concatenate([below, above, below])
 
 
 def all_evaluators():
     """(label, fn(wi, wo)) for every row of both CSV tables and every line of the two matching .fit tables."""
-    out = [(f"{table}:{row['name']}", lambda wi, wo, t=table, r=row: published.evaluate_csv_row(t, r, wi, wo))
-           for table in (SGD, ABC) for row in published.read_csv_table(table)]
-    out += [(f"{fit.table}:{fit.material}", lambda wi, wo, f=fit: published.evaluate(f, wi, wo))
-            for table in ("bagher_sgd", "low_lowmicrofacet_E2") for fit in published.read_table(table)]
+    out = [
+        (f"{table}:{row['name']}", lambda wi, wo, t=table, r=row: published.evaluate_csv_row(t, r, wi, wo))
+        for table in (SGD, ABC)
+        for row in published.read_csv_table(table)
+    ]
+    out += [
+        (f"{fit.table}:{fit.material}", lambda wi, wo, f=fit: published.evaluate(f, wi, wo))
+        for table in ("bagher_sgd", "low_lowmicrofacet_E2")
+        for fit in published.read_table(table)
+    ]
     return out
 
 
@@ -130,6 +135,7 @@ def test_the_abc_csv_is_lows_e2_lowmicrofacet_table():
 
 # -- independent values: the formulas by hand, parameters typed from the tables' lines -------------
 
+
 def test_sgd_by_hand_at_normal_incidence():
     """blue-acrylic, green (sgd_merl_params.csv): at ωi = ωo = N, θh = 0, so x = α, and θ = 0 < θ0 gives G1 = 1:
     f = ρd/π + ρs (f0 − f1) K e^(−α) / (π α^p) / π."""
@@ -168,6 +174,7 @@ def test_abc_by_hand_at_normal_incidence():
 
 # -- against the NBRDF -------------------------------------------------------------------------
 
+
 def in_plane_highlight(fn, kd, theta_i_deg=30.0):
     """(value at the mirror direction, FWHM in degrees) of fn − kd, green, in the plane of incidence
     (θo = θi + δ, δ ∈ [−15°, 15°] in 0.005° steps, width about the in-plane maximum)."""
@@ -191,8 +198,10 @@ def test_sgd_and_abc_highlights_match_the_nbrdf(material):
     wider tails; ABC is wider.  Not every material agrees this well (gold-metallic-paint2's SGD lobe is
     25× wider than its NBRDF spike)."""
     m = nbrdf.load("merl/" + material)
-    models = {"sgd": (published.csv_rows_by_material(SGD)[material], published.sgd_parameters),
-              "abc": (published.csv_rows_by_material(ABC)[material], published.abc_parameters)}
+    models = {
+        "sgd": (published.csv_rows_by_material(SGD)[material], published.sgd_parameters),
+        "abc": (published.csv_rows_by_material(ABC)[material], published.abc_parameters),
+    }
     for name, (row, parameters) in models.items():
         table = SGD if name == "sgd" else ABC
         kd = parameters(row)["diffuse"] / np.pi
@@ -200,8 +209,10 @@ def test_sgd_and_abc_highlights_match_the_nbrdf(material):
         def fn(a, b, table=table, row=row):
             return published.evaluate_csv_row(table, row, a, b)
 
-        ratio = lobe_albedo(lambda a, b, fn=fn, kd=kd: fn(a, b) - kd)[1] / lobe_albedo(
-            lambda a, b, kd=kd: m.brdf(a, b) - kd)[1]
+        ratio = (
+            lobe_albedo(lambda a, b, fn=fn, kd=kd: fn(a, b) - kd)[1]
+            / lobe_albedo(lambda a, b, kd=kd: m.brdf(a, b) - kd)[1]
+        )
         assert 1 / 3.5 < ratio < 3.5, (name, ratio)
         (peak, width), (peak_ref, width_ref) = in_plane_highlight(fn, kd), in_plane_highlight(m.brdf, kd)
         assert 1 / 2.5 < peak / peak_ref < 2.5, (name, peak, peak_ref)
@@ -209,6 +220,7 @@ def test_sgd_and_abc_highlights_match_the_nbrdf(material):
 
 
 # -- interface ---------------------------------------------------------------------------------
+
 
 def test_interface_errors_and_shapes():
     fit = published.fits_by_material("bagher_sgd")["blue-acrylic"]
@@ -232,10 +244,11 @@ def test_interface_errors_and_shapes():
 
 # -- benchmarks/compare_published.py: the context table -----------------------------------------
 
+
 def test_comparison_context_uses_the_same_samples_and_metric(tmp_path):
     """The context errors are the script's metric of the published SGD (.fit) and ABC (CSV) fits on its samples;
     brdffit's error per material is its best over the tables with that loss (no fitting here: made-up rows)."""
-    compare = compare_published_module()
+    compare = comparison
     wi, wo = compare.merl_design(8, 4, 4)
     materials = ["blue-acrylic", "delrin"]
     values = np.stack([nbrdf.load("merl/" + m).brdf(wi, wo) for m in materials])
@@ -245,11 +258,16 @@ def test_comparison_context_uses_the_same_samples_and_metric(tmp_path):
     abc = published.evaluate_csv_row(ABC, "delrin", wi, wo)
     assert errors["sgd"][1] == pytest.approx(np.sum((problems.factor[1] * (sgd - problems.y[1])) ** 2), rel=1e-12)
     assert errors["abc"][1] == pytest.approx(np.sum((problems.factor[1] * (abc - problems.y[1])) ** 2), rel=1e-12)
-    rows = [{"material": m, "table": t, "loss": "ngan", "brdffit_error": e}
-            for t, es in (("ngan_cooktorrance", (1.0, 5.0)), ("ngan_ward", (2.0, 3.0))) for m, e in zip(materials, es)]
+    rows = [
+        {"material": m, "table": t, "loss": "ngan", "brdffit_error": e}
+        for t, es in (("ngan_cooktorrance", (1.0, 5.0)), ("ngan_ward", (2.0, 3.0)))
+        for m, e in zip(materials, es)
+    ]
     context = compare.context_rows(rows, {"ngan_cooktorrance": errors, "ngan_ward": errors})
     assert [(r["material"], r["brdffit_best_table"], r["brdffit_best_error"]) for r in context] == [
-        ("blue-acrylic", "ngan_cooktorrance", 1.0), ("delrin", "ngan_ward", 3.0)]
+        ("blue-acrylic", "ngan_cooktorrance", 1.0),
+        ("delrin", "ngan_ward", 3.0),
+    ]
     assert context[1]["ratio_brdffit_over_sgd"] == pytest.approx(3.0 / errors["sgd"][1])
     summary = compare.summarise_context(context)
     assert summary["ngan"]["n"] == 2 and summary["ngan"]["sgd"]["n"] == 2

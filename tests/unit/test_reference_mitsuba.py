@@ -102,6 +102,7 @@ def test_reference_provenance(ref):
 
 # ------------------------------------------------------------------ NDFs
 
+
 def test_beckmann_ndf(ref):
     m = unit(ref["ndf"]["normals"])
     tan2 = (m[:, 0] ** 2 + m[:, 1] ** 2) / m[:, 2] ** 2
@@ -112,7 +113,9 @@ def test_beckmann_ndf(ref):
         with jax.enable_x64(True):
             got = np.asarray(models.beckmann_ndf(f64(m[:, 2]), f64(sigma)))
         flushed = expected == 0.0
-        assert np.all(got[flushed] * m[flushed, 2] <= MITSUBA_FLUSH * (1 + RTOL)), f"σ={sigma}: Mitsuba flushed a value brdffit finds large"
+        assert np.all(got[flushed] * m[flushed, 2] <= MITSUBA_FLUSH * (1 + RTOL)), (
+            f"σ={sigma}: Mitsuba flushed a value brdffit finds large"
+        )
         exponent = tan2[~flushed] / sigma**2
         assert_close(got[~flushed], expected[~flushed], RTOL + 4 * U32 * exponent, f"Beckmann D σ={sigma}")
         checked += int((~flushed).sum())
@@ -147,6 +150,7 @@ def test_ggx_aniso_ndf_axis_convention(ref):
 
 
 # ------------------------------------------------------------------ Smith G1
+
 
 def _g1_samples(case):
     v = unit([s["v"] for s in case["samples"]])
@@ -186,6 +190,7 @@ def test_beckmann_g1_against_mitsuba_approximation(ref):
 
 
 # ------------------------------------------------------------------ full BRDF
+
 
 def _params(kind, case):
     if kind == "ggx":
@@ -275,7 +280,12 @@ def test_beckmann_roughconductor_approximation_divided_out(ref):
         h = unit(wi + unit([s["wo"] for s in case["samples"]]))
         exponent = (h[:, 0] ** 2 + h[:, 1] ** 2) / h[:, 2] ** 2 / sigma**2
         keep = ~flushed
-        assert_close(corrected[keep], expected[keep], RTOL + 8 * U32 * exponent[keep], f"Beckmann BRDF / G-approx σ={case['alpha']}")
+        assert_close(
+            corrected[keep],
+            expected[keep],
+            RTOL + 8 * U32 * exponent[keep],
+            f"Beckmann BRDF / G-approx σ={case['alpha']}",
+        )
 
 
 def test_reference_is_not_trivially_symmetric(ref):

@@ -6,8 +6,17 @@ from brdffit.models import LOBES, get, names
 
 
 def test_registry_lists_every_seed_model_and_ggx():
-    assert set(names()) == {"phong", "blinn_phong", "gaussian", "beckmann", "ggx", "ggx_aniso", "ward",
-                            "heidrich_seidel", "cook_torrance"}
+    assert set(names()) == {
+        "phong",
+        "blinn_phong",
+        "gaussian",
+        "beckmann",
+        "ggx",
+        "ggx_aniso",
+        "ward",
+        "heidrich_seidel",
+        "cook_torrance",
+    }
     for lobe in LOBES.values():
         assert lobe.formula and lobe.source and lobe.normalisation
         for p in lobe.params:
@@ -16,8 +25,16 @@ def test_registry_lists_every_seed_model_and_ggx():
 
 def test_parameter_names_mono_rgb_and_mixture():
     assert get("beckmann").param_names == ("kd", "ks", "sigma")
-    assert get("cook_torrance", channels=3).param_names == ("kd_r", "kd_g", "kd_b", "ks_r", "ks_g", "ks_b",
-                                                            "sigma", "f0")
+    assert get("cook_torrance", channels=3).param_names == (
+        "kd_r",
+        "kd_g",
+        "kd_b",
+        "ks_r",
+        "ks_g",
+        "ks_b",
+        "sigma",
+        "f0",
+    )
     assert get("beckmann+ggx").param_names == ("kd", "ks", "sigma_0", "alpha_1", "w_0", "w_1")
 
 
@@ -71,18 +88,23 @@ def test_mixture_is_the_weighted_sum_of_its_lobes():
 
 def test_rgb_shares_the_lobe_shape():
     model = get("ggx", channels=3)
-    value = brdffit.evaluate(model, {"kd_r": 0.1, "kd_g": 0.2, "kd_b": 0.3, "ks_r": 1.0, "ks_g": 0.5,
-                                      "ks_b": 0.25, "alpha": 0.3}, [20, 30], 0, [20, 40], 180)
+    value = brdffit.evaluate(
+        model,
+        {"kd_r": 0.1, "kd_g": 0.2, "kd_b": 0.3, "ks_r": 1.0, "ks_g": 0.5, "ks_b": 0.25, "alpha": 0.3},
+        [20, 30],
+        0,
+        [20, 40],
+        180,
+    )
     assert value.shape == (2, 3)
     lobe = brdffit.evaluate("ggx", {"kd": 0.0, "ks": 1.0, "alpha": 0.3}, [20, 30], 0, [20, 40], 180)
-    np.testing.assert_allclose(value, np.array([0.1, 0.2, 0.3]) / np.pi + np.outer(lobe, [1.0, 0.5, 0.25]),
-                               rtol=1e-13)
+    np.testing.assert_allclose(value, np.array([0.1, 0.2, 0.3]) / np.pi + np.outer(lobe, [1.0, 0.5, 0.25]), rtol=1e-13)
 
 
 def test_models_are_hashable_and_immutable():
     a, b = get("ggx", masking="correlated"), get("ggx", masking="correlated")
     assert a == b and hash(a) == hash(b) and a != get("ggx")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception):  # noqa: B017 (a frozen dataclass: FrozenInstanceError)
         a.channels = 3
 
 

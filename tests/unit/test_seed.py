@@ -49,9 +49,7 @@ def test_heidrich_seidel_closed_form_equals_explicit_construction(rng):
     angle = rng.uniform(0, np.pi, 500)
     views = np.cos(angle)[:, None] * tangent + np.sin(angle)[:, None] * perp
     closed = np.asarray(seed.heidrich_seidel_kspec(jnp.array(lights), jnp.array(views), normal, thread, 7.0))
-    explicit = np.asarray(
-        seed.heidrich_seidel_kspec_explicit(jnp.array(lights), jnp.array(views), normal, thread, 7.0)
-    )
+    explicit = np.asarray(seed.heidrich_seidel_kspec_explicit(jnp.array(lights), jnp.array(views), normal, thread, 7.0))
     active = views[:, 2] > 0
     assert active.sum() > 100
     np.testing.assert_allclose(closed[active], explicit[active], rtol=1e-10, atol=1e-14)
@@ -59,7 +57,8 @@ def test_heidrich_seidel_closed_form_equals_explicit_construction(rng):
     _, fibre, _ = seed.heidrich_seidel_frame(jnp.array(lights), normal, thread)
     np.testing.assert_allclose(
         np.asarray(seed.heidrich_seidel_kdiff(jnp.array(lights), normal, thread)),
-        np.sum(lights * np.asarray(fibre), axis=-1), rtol=1e-12,
+        np.sum(lights * np.asarray(fibre), axis=-1),
+        rtol=1e-12,
     )
 
 
@@ -120,6 +119,7 @@ def test_beckmann_and_gaussian_seed_kspec_match_model_ndfs():
     wi, wo = brdffit.geometry.directions_from_degrees(30.0, 0.0, 50.0, 170.0)
     h = brdffit.geometry.half_vector(wi, wo)
     assert float(seed.beckmann_kspec(wi, wo, normal, 0.3)) == pytest.approx(
-        float(brdffit.models.beckmann_ndf(h[2], 0.3)), rel=1e-14)
+        float(brdffit.models.beckmann_ndf(h[2], 0.3)), rel=1e-14
+    )
     angle = np.arccos(float(h[2]))
     assert float(seed.gaussian_kspec(wi, wo, normal, 0.2)) == pytest.approx(np.exp(-((angle / 0.2) ** 2)), rel=1e-12)

@@ -1,11 +1,11 @@
-"""brdffit.solver.NormalCholesky: the normal-equation solve LM uses, against lineax's and numpy's."""
+"""brdffit.fitting.NormalCholesky: the normal-equation solve LM uses, against lineax's and numpy's."""
 
 import jax
 import jax.numpy as jnp
 import lineax as lx
 import numpy as np
 
-from brdffit.solver import NormalCholesky
+from brdffit.fitting import NormalCholesky
 
 
 def test_normal_cholesky_matches_lineax_and_numpy_least_squares():

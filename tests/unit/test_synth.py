@@ -39,7 +39,9 @@ def test_noiseless_data_equal_the_model_and_have_no_stderr():
     design = make_design("in_plane", theta_i=[30])
     m = synthesize("phong", {"n": 20}, design, Noise(), seed=0)
     assert m.stderr is None
-    np.testing.assert_array_equal(m.values, brdffit.evaluate("phong", {"n": 20}, m.theta_i, m.phi_i, m.theta_o, m.phi_o))
+    np.testing.assert_array_equal(
+        m.values, brdffit.evaluate("phong", {"n": 20}, m.theta_i, m.phi_i, m.theta_o, m.phi_o)
+    )
 
 
 N = 200_000
@@ -129,7 +131,9 @@ def test_hemisphere_and_random_designs():
 def test_rusinkiewicz_design_is_merl_like():
     d = make_design("rusinkiewicz", n_theta_h=30, n_theta_d=20, n_phi_d=24)
     wi, wo = brdffit.geometry.directions_from_degrees(d.theta_i, d.phi_i, d.theta_o, d.phi_o)
-    theta_h, phi_h, theta_d, _ = (np.rad2deg(np.asarray(a)) for a in brdffit.geometry.directions_to_rusinkiewicz(wi, wo))
+    theta_h, phi_h, theta_d, _ = (
+        np.rad2deg(np.asarray(a)) for a in brdffit.geometry.directions_to_rusinkiewicz(wi, wo)
+    )
     np.testing.assert_allclose(phi_h[theta_h > 1e-3], 0.0, atol=1e-6)
     levels = np.unique(np.round(theta_h, 6))
     assert np.all(np.diff(levels) > 0) and np.diff(levels)[0] < np.diff(levels)[-1] / 10  # dense near θh = 0

@@ -1,7 +1,7 @@
-"""Spatially varying fits from image stacks: per-texel geometry, OpenImageIO input, parameter maps.
+"""Image stacks of a flat sample: per-texel geometry and OpenImageIO input, as batched fitting problems.
 
 A *stack* is a set of images of one flat sample, each under its own light,
-described by a TOML file (``brdffit synth-images`` writes one; see the README)::
+described by a TOML file (``brdffit synth-images`` writes one)::
 
     [sample]
     width = 64.0                  # sample extent along x (mm; any unit, used consistently)
@@ -26,19 +26,14 @@ an error.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .batch import CONVERGED, STATUS, BatchResult, Problems, problems_from_arrays
-
-MAPS_FILE = "params.exr"
-MAPS_JSON = "maps.json"
+from ..batch import Problems, problems_from_arrays
 
 
 @dataclass(frozen=True)
@@ -90,20 +85,24 @@ def _emitter(table: Any, where: str, strength_keys: tuple[str, str]) -> Emitter:
     if not strength > 0:
         raise ValueError(f"{where}: the light's strength must be > 0")
     vector = tuple(float(v) for v in vector)
-    return Emitter(direction=vector, strength=strength) if key == "direction" else Emitter(
-        position=vector, strength=strength)
+    return (
+        Emitter(direction=vector, strength=strength)
+        if key == "direction"
+        else Emitter(position=vector, strength=strength)
+    )
 
 
 def load_stack(path) -> Stack:
     """Parse a stack TOML (no images read yet); errors name the file and the entry."""
-    from .io.toml import load_toml
+    from ..io.toml import load_toml
 
     path = Path(path)
     config = load_toml(path, "stack")
     unknown = set(config) - {"sample", "camera", "image", "noise"}
     if unknown:
-        raise ValueError(f"{path}: unknown table(s) {', '.join(sorted(unknown))}; expected sample, camera, image, "
-                         "noise")
+        raise ValueError(
+            f"{path}: unknown table(s) {', '.join(sorted(unknown))}; expected sample, camera, image, noise"
+        )
     width = float(config.get("sample", {}).get("width", 1.0))
     if not width > 0:
         raise ValueError(f"{path}: [sample] width must be > 0")
@@ -117,7 +116,7 @@ def load_stack(path) -> Stack:
     for k, entry in enumerate(images):
         where = f"{path}: image {k + 1}"
         if "file" not in entry or "light" not in entry:
-            raise ValueError(f"{where}: needs file = \"...\" and light = {{...}}")
+            raise ValueError(f'{where}: needs file = "..." and light = {{...}}')
         files.append((path.parent / entry["file"]).resolve())
         lights.append(_emitter(entry["light"], f"{where} light", ("irradiance", "intensity")))
     noise = {k: float(v) for k, v in config.get("noise", {}).items()}
@@ -169,9 +168,11 @@ def read_stack(stack: Stack) -> tuple[np.ndarray, int]:
         if shape is None:
             shape = pixels.shape
         elif pixels.shape != shape:
-            raise ValueError(f"{file}: {pixels.shape[1]}×{pixels.shape[0]} with {pixels.shape[2]} channel(s), but "
-                             f"{stack.files[0].name} is {shape[1]}×{shape[0]} with {shape[2]}: all images of a "
-                             "stack need the same size and channels")
+            raise ValueError(
+                f"{file}: {pixels.shape[1]}×{pixels.shape[0]} with {pixels.shape[2]} channel(s), but "
+                f"{stack.files[0].name} is {shape[1]}×{shape[0]} with {shape[2]}: all images of a "
+                "stack need the same size and channels"
+            )
         images.append(pixels)
     return np.stack(images), shape[-1]
 
@@ -186,8 +187,9 @@ def stack_geometry(stack: Stack, height: int, width_px: int):
     for k, light in enumerate(stack.lights):
         direction, e = light.towards(points)
         if np.all(direction[:, 2] <= 0):
-            raise ValueError(f"{stack.path}: image {k + 1} ({stack.files[k].name}): the light is below the sample's "
-                             "horizon")
+            raise ValueError(
+                f"{stack.path}: image {k + 1} ({stack.files[k].name}): the light is below the sample's horizon"
+            )
         wi.append(direction)
         irradiance.append(e)
     wi = np.stack(wi, axis=1)
@@ -211,119 +213,3 @@ def stack_problems(stack: Stack, images: np.ndarray, loss: str | None = None) ->
         if not np.all(stderr[weight > 0] > 0):
             raise ValueError(f"{stack.path}: [noise] gives a zero stderr for some pixels; add floor = ... > 0")
     return problems_from_arrays(wi, wo, brdf, stderr=stderr, weight=weight, loss=loss)
-
-
-# -- parameter maps --------------------------------------------------------------------
-
-def write_exr(path, planes: dict[str, np.ndarray]) -> None:
-    """A float32 multi-channel EXR with these channel names (each plane (H, W)), written atomically."""
-    import OpenImageIO as oiio
-
-    names = list(planes)
-    data = np.ascontiguousarray(np.stack([np.asarray(planes[n], np.float32) for n in names], axis=-1))
-    height, width = data.shape[:2]
-    spec = oiio.ImageSpec(width, height, len(names), oiio.FLOAT)
-    spec.channelnames = tuple(names)
-    spec.attribute("compression", "zip")
-    # OpenImageIO writes by file name: write beside the target, then rename into place
-    target = Path(path)
-    staging = target.with_name(f".{target.stem}.{os.getpid()}.tmp{target.suffix}")
-    out = oiio.ImageOutput.create(str(staging))
-    if out is None or not out.open(str(staging), spec):
-        raise OSError(f"{path}: cannot write EXR: {oiio.geterror()}")
-    ok = out.write_image(data)
-    out.close()
-    if not ok:
-        staging.unlink(missing_ok=True)
-        raise OSError(f"{path}: cannot write EXR: {oiio.geterror()}")
-    staging.replace(target)
-
-
-def read_exr(path) -> dict[str, np.ndarray]:
-    """The channels of an EXR by name: {name: (H, W) float32}."""
-    import OpenImageIO as oiio
-
-    source = oiio.ImageInput.open(str(path))
-    if source is None:
-        raise ValueError(f"{path}: cannot read: {oiio.geterror().strip()}")
-    try:
-        names = list(source.spec().channelnames)
-        pixels = np.asarray(source.read_image(oiio.FLOAT), np.float32)
-    finally:
-        source.close()
-    pixels = pixels.reshape(*pixels.shape[:2], -1)
-    return {name: pixels[..., k] for k, name in enumerate(names)}
-
-
-def result_planes(result: BatchResult, height: int, width: int) -> dict[str, np.ndarray]:
-    """Parameter, standard-error, status and reduced-χ² planes of a texel fit."""
-    planes = {}
-    for k, name in enumerate(result.names):
-        planes[name] = result.values[:, k].reshape(height, width)
-    for k, name in enumerate(result.names):
-        planes[f"{name}.stderr"] = result.stderr[:, k].reshape(height, width)
-    planes["status"] = result.status.reshape(height, width).astype(float)
-    planes["reduced_chi2"] = result.reduced_chi2.reshape(height, width)
-    return planes
-
-
-def write_previews(folder: Path, planes: dict[str, np.ndarray], names: tuple[str, ...]) -> list[Path]:
-    """PNG previews: one colour-mapped panel per parameter and its stderr, and the status map."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    written = []
-    for name in names + ("status",):
-        figure, axes = plt.subplots(1, 2 if name != "status" else 1, figsize=(9 if name != "status" else 4.5, 4),
-                                    squeeze=False)
-        panels = [(name, planes[name])] + ([(f"{name} stderr", planes[f"{name}.stderr"])] if name != "status" else [])
-        for axis, (title, plane) in zip(axes[0], panels):
-            finite = plane[np.isfinite(plane)]
-            low, high = (np.quantile(finite, [0.01, 0.99]) if finite.size else (0, 1))
-            shown = axis.imshow(plane, cmap="viridis" if name != "status" else "tab10", vmin=low,
-                                vmax=high if high > low else low + 1)
-            axis.set_title(title)
-            axis.set_xticks([])
-            axis.set_yticks([])
-            figure.colorbar(shown, ax=axis, fraction=0.046)
-        if name == "status":
-            axes[0][0].set_title("status: " + ", ".join(f"{k} {s}" for k, s in enumerate(STATUS)), fontsize=7)
-        figure.tight_layout()
-        path = folder / f"{name}.png"
-        figure.savefig(path, dpi=100)
-        plt.close(figure)
-        written.append(path)
-    return written
-
-
-def write_maps(folder, result: BatchResult, height: int, width: int, source: str | None = None,
-               overwrite: bool = False) -> Path:
-    """A maps folder: ``params.exr`` (named channels), ``maps.json``, ``previews/*.png``; atomic."""
-    from .io._atomic import atomic_folder
-
-    planes = result_planes(result, height, width)
-    with atomic_folder(folder, overwrite=overwrite) as staging:
-        write_exr(staging / MAPS_FILE, planes)
-        (staging / "previews").mkdir()
-        write_previews(staging / "previews", planes, result.names)
-        counts = result.status_counts()
-        description = {
-            "model": result.model.name, "channels": result.model.channels, "options": dict(result.model.options),
-            "loss": result.loss, "width": width, "height": height, "parameters": list(result.names),
-            "channels_in_exr": list(planes), "status_codes": dict(enumerate(STATUS)), "status_counts": counts,
-            "statistics": result.statistics, "source": source,
-            "converged_fraction": float(np.mean(result.status == CONVERGED)),
-        }
-        (staging / MAPS_JSON).write_text(json.dumps(description, indent=2, default=float) + "\n")
-    return Path(folder)
-
-
-def read_maps(folder) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """(maps.json contents, {channel: (H, W)}) of a maps folder written by :func:`write_maps`."""
-    folder = Path(folder)
-    if not (folder / MAPS_JSON).exists() or not (folder / MAPS_FILE).exists():
-        raise ValueError(f"{folder}: not a maps folder (needs {MAPS_JSON} and {MAPS_FILE}; see brdffit fit-images)")
-    description = json.loads((folder / MAPS_JSON).read_text())
-    return description, read_exr(folder / MAPS_FILE)

@@ -21,11 +21,13 @@ each maps back to its own cell.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
+
+from ..geometry import half_difference
 
 N_THETA_H, N_THETA_D, N_PHI_D = 90, 90, 180
 DIMS = (N_THETA_H, N_THETA_D, N_PHI_D)
@@ -59,9 +61,7 @@ class MerlTable:
 
 def half_diff_angles(wi: np.ndarray, wo: np.ndarray):
     """(θh, θd, φd) in radians, as std_coords_to_half_diff_coords of BRDFRead.cpp (d from ωi)."""
-    from .nbrdf import network_input
-
-    x, _ = network_input(wi, wo)
+    x, _ = half_difference(wi, wo)
     theta_h = np.arctan2(x[..., 0], x[..., 2])
     theta_d = np.arccos(np.clip(x[..., 5], -1.0, 1.0))
     phi_d = np.arctan2(x[..., 4], x[..., 3])
@@ -112,7 +112,7 @@ def tabulate(brdf: Callable[[np.ndarray, np.ndarray], np.ndarray], source: str |
 
 
 def _error(path, message):
-    from ..io.csv import MeasurementFileError
+    from .csv import MeasurementFileError
 
     return MeasurementFileError(path, 0, 0, message)
 
@@ -131,8 +131,11 @@ def read_merl(path) -> MerlTable:
         raise _error(path, f"not a MERL .binary file: header dimensions {dims}, expected {DIMS} (θh, θd, φd)")
     if len(raw) != FILE_SIZE:
         what = "truncated" if len(raw) < FILE_SIZE else "too long"
-        raise _error(path, f"{what}: {len(raw):,} bytes, a 90×90×180 MERL file has {FILE_SIZE:,} "
-                           "(12-byte header + 3 × 1,458,000 doubles)")
+        raise _error(
+            path,
+            f"{what}: {len(raw):,} bytes, a 90×90×180 MERL file has {FILE_SIZE:,} "
+            "(12-byte header + 3 × 1,458,000 doubles)",
+        )
     data = np.frombuffer(raw, "<f8", offset=12).reshape(3, *DIMS)
     if not np.all(np.isfinite(data)):
         raise _error(path, "contains NaN or infinite values")
@@ -143,7 +146,7 @@ def read_merl(path) -> MerlTable:
 
 def write_merl(table: MerlTable | np.ndarray, path, *, overwrite: bool = False) -> Path:
     """Write a table (MerlTable or (90, 90, 180, 3) array, 1/sr; NaN = missing → −1) atomically."""
-    from ..io._atomic import atomic_write
+    from ._atomic import atomic_write
 
     rgb = table.rgb if isinstance(table, MerlTable) else np.asarray(table, float)
     if rgb.shape != DIMS + (3,):
@@ -174,8 +177,10 @@ def to_measurements(table: MerlTable, stride=DEFAULT_STRIDE, theta_max: float | 
     wi, wo = directions_from_half_diff(*centres)
     wi, wo = wi.reshape(-1, 3), wo.reshape(-1, 3)
     keep = (wi[:, 2] > 1e-9) & (wo[:, 2] > 1e-9) & np.all(np.isfinite(rgb), axis=1)
-    angles = lambda w: (np.rad2deg(np.arccos(np.clip(w[:, 2], -1.0, 1.0))),  # noqa: E731
-                        np.mod(np.rad2deg(np.arctan2(w[:, 1], w[:, 0])), 360.0))
+    angles = lambda w: (
+        np.rad2deg(np.arccos(np.clip(w[:, 2], -1.0, 1.0))),  # noqa: E731
+        np.mod(np.rad2deg(np.arctan2(w[:, 1], w[:, 0])), 360.0),
+    )
     (theta_i, phi_i), (theta_o, phi_o) = angles(wi[keep]), angles(wo[keep])
     if theta_max is not None:
         inside = (theta_i <= theta_max) & (theta_o <= theta_max)
@@ -185,9 +190,13 @@ def to_measurements(table: MerlTable, stride=DEFAULT_STRIDE, theta_max: float | 
         values = rgb[keep]
     if not len(values):
         raise ValueError(f"{table.source or 'MERL table'}: no measured cells left")
-    metadata = {"format": "merl", "converted_from": Path(table.source).name if table.source else None,
-                "stride": [si, sj, sk], "missing_cells": table.missing,
-                "units": "linear RGB BRDF in 1/sr (MERL colour scales applied); angles in degrees"}
+    metadata = {
+        "format": "merl",
+        "converted_from": Path(table.source).name if table.source else None,
+        "stride": [si, sj, sk],
+        "missing_cells": table.missing,
+        "units": "linear RGB BRDF in 1/sr (MERL colour scales applied); angles in degrees",
+    }
     return Measurements(theta_i, phi_i, theta_o, phi_o, values, metadata=metadata, source=table.source)
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import jax.numpy as jnp
 
-from .params import ParamSpec
+from ..params import ParamSpec
 
 KINDS = ("uniform", "log_uniform", "gaussian", "fixed")
 _TEXT = re.compile(r"^\s*([a-z_]+)\s*\(\s*([^,()]+?)\s*(?:,\s*([^,()]+?)\s*)?\)\s*$")
@@ -79,8 +79,10 @@ def parse_prior(value) -> Prior:
         try:
             return Prior("fixed", float(value))
         except ValueError:
-            raise ValueError(f"cannot read prior {value!r}: write e.g. uniform(0, 1), log_uniform(0.001, 2), "
-                             "gaussian(0.04, 0.01) or fixed(0.04)") from None
+            raise ValueError(
+                f"cannot read prior {value!r}: write e.g. uniform(0, 1), log_uniform(0.001, 2), "
+                "gaussian(0.04, 0.01) or fixed(0.04)"
+            ) from None
     kind, a, b = match.groups()
     try:
         numbers = [float(a)] + ([float(b)] if b is not None else [])

@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import itertools
 import math
-
 from functools import partial
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .data import Measurements
-from .models import Model
-from .models.registry import CHANNEL_NAMES, HORIZON, LOBES
+from ..data import Measurements
+from ..models import Model
+from ..models.registry import CHANNEL_NAMES, HORIZON, LOBES
+
+SCREEN_STEPS = 100  # steps every start gets before the best one continues alone
 
 
 def beckmann_width(measurements: Measurements, used: np.ndarray, theta_h: np.ndarray | None = None) -> float:
@@ -76,6 +77,7 @@ def nonnegative_pair(aa, bb, ab, at, bt, tt, xp=jnp):
     two-column case of non-negative least squares (kd and one lobe), for any
     batch shape; ``xp`` is the array module (numpy for scalars: no dispatch cost).
     """
+
     def cost(x, y):
         return x * x * aa + y * y * bb + tt + 2.0 * (x * y * ab - x * at - y * bt)
 
@@ -106,11 +108,15 @@ def linear_amplitudes(model: Model, shape: dict[str, float], lobes: np.ndarray, 
     for channel in range(y.shape[1]):
         w = factor[used, channel]
         design = np.column_stack([np.full(used.sum(), 1.0 / np.pi), lobes[used]]) * w[:, None]
-        target = (y[used, channel] * w)
+        target = y[used, channel] * w
         if design.shape[1] == 2:  # one lobe: the closed form (and no scipy import on the CLI's path)
             a, b = design[:, 0], design[:, 1]
-            coefficients = np.array([float(v) for v in nonnegative_pair(a @ a, b @ b, a @ b, a @ target,
-                                                                        b @ target, target @ target, xp=np)])
+            coefficients = np.array(
+                [
+                    float(v)
+                    for v in nonnegative_pair(a @ a, b @ b, a @ b, a @ target, b @ target, target @ target, xp=np)
+                ]
+            )
         else:
             from scipy.optimize import nnls
 
@@ -172,3 +178,28 @@ def _lobe_values(model: Model, shapes, wi, wo):
         values = single.specular(dict(zip(lobe.param_names, shape)), safe_i, safe_o)
         columns.append(jnp.where(valid, values, 0.0))
     return jnp.stack(columns, axis=-1)
+
+
+def starting_points(measurements, model, data, theta_h, init, fix, limits, count, directions) -> list[dict[str, float]]:
+    """Starting points: a roughness grid with linear amplitudes, the user's init, the fixed values.
+
+    ``directions``: (ωi, ωo), already on the device.
+    """
+    sigma = beckmann_width(measurements, data.used, theta_h)
+    shapes = starting_shapes(model, sigma, count)
+    wi, wo = directions
+    starts = []
+    for shape in shapes:
+        shape = {k: fix.get(k, v) for k, v in shape.items()}
+        lobes = lobe_values(model, shape, wi, wo)
+        starts.append(linear_amplitudes(model, shape, lobes, data))
+    if init:
+        starts = ([dict(starts[0], **init)] + starts)[: max(count, 1)] if count > 1 else [dict(starts[0], **init)]
+    out = []
+    for start in starts:
+        values = {**model.defaults(), **start, **fix}
+        for name, (lower, upper) in limits.items():
+            span = (upper - lower) if np.isfinite(upper) else max(abs(values[name]), 1.0)
+            values[name] = float(np.clip(values[name], lower + 1e-7 * span, upper - 1e-7 * span))
+        out.append(values)
+    return out

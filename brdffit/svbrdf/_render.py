@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .models import Model
+from ..models import Model
 
 
 def light_direction(theta: float, phi: float) -> np.ndarray:
@@ -28,7 +28,7 @@ def light_direction(theta: float, phi: float) -> np.ndarray:
 
 def load_fit(path) -> tuple[Model, dict[str, float]]:
     """The model and parameter values of a ``brdffit fit --json`` file (a comparison: its best model)."""
-    from .export.common import read_fit  # the one fit-JSON reader, with its checks
+    from ..export.common import read_fit  # the one fit-JSON reader, with its checks
 
     material = read_fit(path)
     return material.model, material.params
@@ -56,8 +56,9 @@ def render_sphere(model: Model, params: dict[str, float], size: int = 256, light
 
     wi, wo = local(to_light), local(view)
     with jax.enable_x64(True):
-        f = np.asarray(jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in params.items()}, jnp.asarray(wi),
-                                            jnp.asarray(wo)))
+        f = np.asarray(
+            jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in params.items()}, jnp.asarray(wi), jnp.asarray(wo))
+        )
     f = f.reshape(len(wi), model.channels)
     image = np.zeros((size, size, model.channels))
     image[inside] = f * np.clip(wi[:, 2:3], 0.0, None)
@@ -77,8 +78,9 @@ def render_maps(model: Model, planes: dict[str, np.ndarray], light=(45.0, 30.0))
         plane = np.asarray(planes[name], float).reshape(-1)
         params[name] = np.where(np.isfinite(plane), plane, model.defaults()[name])
     with jax.enable_x64(True):
-        f = np.asarray(jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in params.items()}, jnp.asarray(wi),
-                                            jnp.asarray(wo)))
+        f = np.asarray(
+            jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in params.items()}, jnp.asarray(wi), jnp.asarray(wo))
+        )
     return (f.reshape(height * width, model.channels) * to_light[2]).reshape(height, width, model.channels)
 
 

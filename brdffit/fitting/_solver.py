@@ -7,20 +7,21 @@ it and solves many starts at once with ``vmap``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Callable
 
 import equinox as eqx
 import jax
 import jax.flatten_util
 import jax.numpy as jnp
 import jax.scipy as jsp
-import numpy as np
 import lineax as lx
+import numpy as np
 import optimistix as optx
 
-from ._numerics import float64
+from .._compat import result_index, result_messages, result_names
+from .._numerics import float64
 
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
@@ -29,13 +30,13 @@ DEFAULT_MAX_STEPS = 500
 
 def status_name(index: int) -> str:
     """The name of an ``optimistix.RESULTS`` index (``"successful"``, ``"max_steps_reached"``, …)."""
-    names = list(getattr(optx.RESULTS, "_name_to_item", {}).keys())
+    names = result_names()
     return names[index] if 0 <= index < len(names) else f"result_{index}"
 
 
 def status_message(index: int) -> str:
     """optimistix's human message for a result index ('' for success)."""
-    messages = getattr(optx.RESULTS, "_index_to_message", [])
+    messages = result_messages()
     text = messages[index] if 0 <= index < len(messages) else ""
     return " ".join(text.split())
 
@@ -44,8 +45,8 @@ def levenberg_marquardt(rtol: float, atol: float) -> optx.LevenbergMarquardt:
     """optimistix's Levenberg–Marquardt as brdffit uses it.
 
     - Cholesky on the normal equations (JᵀJ + λI, positive definite for λ > 0):
-      2–3× faster than QR on tall Jacobians, and it does not deadlock when
-      sharded over devices (see the STACK notes in the README).  It is
+      faster than QR on tall Jacobians, and it does not deadlock when
+      sharded over devices, as batched LAPACK QR did on two CPU devices.  It is
       :class:`NormalCholesky`, which also runs inside ``shard_map``.
     - A step that changes the loss only at rounding level is accepted (see
       :class:`_RoundingTolerantTrustRegion`).
@@ -125,7 +126,7 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
     def one(start):
         solution = optx.least_squares(residuals, solver, start, args=args, max_steps=max_steps, throw=False)
         r = residuals(solution.value, args)
-        return solution.value, solution.result._value, solution.stats["num_steps"], jnp.sum(r * r)
+        return solution.value, result_index(solution.result), solution.stats["num_steps"], jnp.sum(r * r)
 
     if starts.shape[0] == 1:  # a batch of one: skip vmap's batched linear algebra
         return jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], one(starts[0]))
@@ -184,9 +185,17 @@ class ConvergenceError(RuntimeError):
 
 
 @float64
-def least_squares(residuals: Callable, x0, args=None, *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                  max_steps: int = DEFAULT_MAX_STEPS, scale_covariance: bool = True,
-                  throw: bool = True) -> LeastSquaresResult:
+def least_squares(
+    residuals: Callable,
+    x0,
+    args=None,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    scale_covariance: bool = True,
+    throw: bool = True,
+) -> LeastSquaresResult:
     """Minimise Σ residuals(x, args)² by Levenberg–Marquardt (optimistix), in float64.
 
     ``residuals`` must be a jax-traceable function of (x, args) returning a
@@ -204,8 +213,16 @@ def least_squares(residuals: Callable, x0, args=None, *, rtol: float = DEFAULT_R
     scale = chi2 / dof if scale_covariance and dof > 0 else 1.0
     covariance = covariance_from_jacobian(jac, scale)
     index = int(results[0])
-    result = LeastSquaresResult(np.asarray(x), np.sqrt(np.diag(covariance)), covariance, chi2, dof,
-                                int(steps[0]), status_name(index), status_message(index))
+    result = LeastSquaresResult(
+        np.asarray(x),
+        np.sqrt(np.diag(covariance)),
+        covariance,
+        chi2,
+        dof,
+        int(steps[0]),
+        status_name(index),
+        status_message(index),
+    )
     if throw and not result.converged:
         raise ConvergenceError(f"least squares did not converge: {result.status}: {result.message}", result)
     return result

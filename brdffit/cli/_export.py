@@ -1,45 +1,64 @@
-"""``brdffit export``: the command-line layer over :mod:`brdffit.export` (no logic of its own).
+"""``brdffit export``: export a fit (or SVBRDF maps) to Mitsuba 3, glTF 2.0 or MaterialX.
 
 Bad input — an unknown target, a fit JSON that is not one or lacks
 parameters, a model with no export path, an existing output without
-``--force`` — is a ``ValueError``, which ``brdffit.cli.main`` turns into one
+``--force`` — is a ``ValueError``, which ``main`` turns into one
 line ``error: …`` on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import sys
 from pathlib import Path
 
-from . import DISTRIBUTIONS, EXTENSIONS, TARGETS
+from .._caches import enable_compilation_cache
 
 
-def add_export_parser(commands) -> None:
-    """Register the ``export`` subcommand on ``build_parser``'s subparsers."""
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers."""
+    from ..export import DISTRIBUTIONS, EXTENSIONS, TARGETS
+
     export = commands.add_parser(
-        "export", help="export a fit (or SVBRDF maps) to Mitsuba 3, glTF 2.0 or MaterialX",
+        "export",
+        help="export a fit (or SVBRDF maps) to Mitsuba 3, glTF 2.0 or MaterialX",
         description="Write a fitted material in a renderer's own terms, with the conversions used and the "
         "expected error (measured over the hemisphere) in the file's metadata and on the terminal. "
         "See docs/export.md.",
     )
-    export.add_argument("input", help="fit JSON (brdffit fit --json), or an SVBRDF maps folder (maps.json + "
-                        "params.exr; --to gltf only)")
+    export.add_argument(
+        "input", help="fit JSON (brdffit fit --json), or an SVBRDF maps folder (maps.json + params.exr; --to gltf only)"
+    )
     export.add_argument("--to", required=True, choices=TARGETS, help="renderer: mitsuba, gltf or materialx")
-    export.add_argument("--out", required=True,
-                        help="output: .xml or .json (mitsuba), .gltf (gltf), .mtlx (materialx); for maps a folder "
-                        "or FILE.gltf with textures beside it")
+    export.add_argument(
+        "--out",
+        required=True,
+        help="output: .xml or .json (mitsuba), .gltf (gltf), .mtlx (materialx); for maps a folder "
+        "or FILE.gltf with textures beside it",
+    )
     export.add_argument("--model", help="which fit of a comparison JSON (default: the best-ranked)")
-    export.add_argument("--distribution", choices=DISTRIBUTIONS, default="auto",
-                        help="mitsuba: microfacet family for refitted lobes (default auto: Beckmann-like lobes to "
-                        "beckmann, GGX to ggx)")
-    export.add_argument("--extensions", choices=EXTENSIONS, default="auto",
-                        help="gltf: KHR_materials_specular use (default auto: when it lowers the error by 5 %% or "
-                        "more)")
-    export.add_argument("--collapse", action="store_true",
-                        help="gltf: refit a mixture into glTF's single specular lobe (refused otherwise)")
-    export.add_argument("--verify", action="store_true",
-                        help="mitsuba: evaluate the exported BSDF with Mitsuba 3 itself and report its error too")
+    export.add_argument(
+        "--distribution",
+        choices=DISTRIBUTIONS,
+        default="auto",
+        help="mitsuba: microfacet family for refitted lobes (default auto: Beckmann-like lobes to "
+        "beckmann, GGX to ggx)",
+    )
+    export.add_argument(
+        "--extensions",
+        choices=EXTENSIONS,
+        default="auto",
+        help="gltf: KHR_materials_specular use (default auto: when it lowers the error by 5 %% or more)",
+    )
+    export.add_argument(
+        "--collapse",
+        action="store_true",
+        help="gltf: refit a mixture into glTF's single specular lobe (refused otherwise)",
+    )
+    export.add_argument(
+        "--verify",
+        action="store_true",
+        help="mitsuba: evaluate the exported BSDF with Mitsuba 3 itself and report its error too",
+    )
     export.add_argument("--name", help="material name in the file (default: the input's name)")
     export.add_argument("--force", action="store_true", help="replace existing output files")
     export.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -52,29 +71,29 @@ def _say(args, text: str) -> None:
 
 
 def run(args) -> int:
-    from ..cli import _enable_compilation_cache
-
     source = Path(args.input)
     if source.is_dir():
-        return _run_maps(args, source, _enable_compilation_cache)
-    from . import check_output, plan, write
+        return _run_maps(args, source)
+    from ..export import check_output, plan, write
 
     if args.to != "mitsuba" and args.verify:
         raise ValueError("--verify applies to --to mitsuba only")
     if args.to != "gltf" and args.collapse:
         raise ValueError("--collapse applies to --to gltf only")
     out = check_output(args.to, args.out, args.force, [source])
-    from .common import read_fit
+    from ..export.common import read_fit
 
     material = read_fit(source, args.model)
     if args.name:
         material = dataclasses.replace(material, name=args.name)
-    _enable_compilation_cache()
-    options = {"mitsuba": {"distribution": args.distribution},
-               "gltf": {"extensions": args.extensions, "collapse": args.collapse}}.get(args.to, {})
+    enable_compilation_cache()
+    options = {
+        "mitsuba": {"distribution": args.distribution},
+        "gltf": {"extensions": args.extensions, "collapse": args.collapse},
+    }.get(args.to, {})
     result = plan(material, args.to, **options)
     if args.verify:
-        from .mitsuba import verify
+        from ..export.mitsuba import verify
 
         measured = verify(result)
         result = dataclasses.replace(result, extra=dict(result.extra, mitsuba_verification=measured))
@@ -85,29 +104,27 @@ def run(args) -> int:
             print("  note: the fit itself did not converge (statistics.converged = false)")
         if args.verify:
             m = result.extra["mitsuba_verification"]
-            print(f"  Mitsuba 3 evaluation vs the fit: {100 * m['rel_rms']:.3g} % (cosine-weighted L2); over the lobe "
-                  f"max {100 * m['max_rel_lobe']:.3g} %, rms {100 * m['rms_rel_lobe']:.3g} %")
+            print(
+                f"  Mitsuba 3 evaluation vs the fit: {100 * m['rel_rms']:.3g} % (cosine-weighted L2); over the lobe "
+                f"max {100 * m['max_rel_lobe']:.3g} %, rms {100 * m['rms_rel_lobe']:.3g} %"
+            )
         print(f"wrote {out}")
     return 0
 
 
-def _run_maps(args, folder: Path, enable_cache) -> int:
+def _run_maps(args, folder: Path) -> int:
     if args.to != "gltf":
         raise ValueError(f"{folder}: SVBRDF maps export to --to gltf only (a texture set), not {args.to}")
     if args.verify or args.collapse or args.model:
         raise ValueError("--verify, --collapse and --model do not apply to SVBRDF maps")
-    from .maps import export_maps, read_maps, summary_text
+    from ..export.maps import export_maps, read_maps, summary_text
 
     maps = read_maps(folder)
     out = Path(args.out)
     if out.suffix and out.suffix.lower() != ".gltf":
         raise ValueError(f"{out}: a texture-set export is a folder or FILE.gltf")
-    enable_cache()
+    enable_compilation_cache()
     summary = export_maps(maps, out, overwrite=args.force, name=args.name)
     if not args.quiet:
         print(summary_text(summary, out))
     return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit("run as: brdffit export …")

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from .data import Measurements
-from .geometry import separation_degrees
+from ..data import Measurements
+from ..geometry import separation_degrees
 
 LOSSES = ("chi2", "absolute", "relative", "log", "ngan", "low_e1", "low_e2")
 LOSS_HELP = {
@@ -73,8 +73,9 @@ def default_loss(measurements: Measurements) -> str:
     return "chi2" if measurements.stderr is not None else "log"
 
 
-def sample_mask(measurements: Measurements, theta_max: float | None = None,
-                retro_hole: float | None = None) -> np.ndarray:
+def sample_mask(
+    measurements: Measurements, theta_max: float | None = None, retro_hole: float | None = None
+) -> np.ndarray:
     """Samples to use: weight > 0, θi and θo ≤ theta_max, outside the retro hole."""
     m = measurements
     keep = np.ones(len(m), bool) if m.weight is None else m.weight > 0
@@ -94,12 +95,14 @@ def prepare(measurements: Measurements, loss: str, mask: np.ndarray | None = Non
     used = np.ones(len(m), bool) if mask is None else np.asarray(mask, bool)
     weight = np.where(used, 1.0 if m.weight is None else m.weight, 0.0)[:, None]
     if loss == "chi2" and m.stderr is None:
-        raise ValueError(f"{m.source or 'measurements'}: loss 'chi2' needs a stderr column; "
-                         "use loss 'relative', 'absolute' or 'log'")
+        raise ValueError(
+            f"{m.source or 'measurements'}: loss 'chi2' needs a stderr column; use loss 'relative', 'absolute' or 'log'"
+        )
     stderr = None if m.stderr is None else m.stderr.reshape(len(m), -1)
     theta_i, theta_o = np.deg2rad(m.theta_i)[:, None], np.deg2rad(m.theta_o)[:, None]
-    factor, offset, slope, logarithmic = loss_terms(loss, y, stderr, weight, np.cos(theta_i), np.sin(theta_i),
-                                                    np.sin(theta_o), used)
+    factor, offset, slope, logarithmic = loss_terms(
+        loss, y, stderr, weight, np.cos(theta_i), np.sin(theta_i), np.sin(theta_o), used
+    )
     wi, wo = m.directions()
     return ResidualData(wi, wo, y, factor, offset, slope, logarithmic, used)
 
@@ -143,7 +146,8 @@ def residual_vector(prediction, y, factor, offset, slope, logarithmic: bool):
     """r for predictions ``prediction`` (n, C) against ``y``; flattened (jax-traceable)."""
     if logarithmic:
         difference = jnp.log(offset + slope * jnp.clip(prediction, 0.0, None)) - jnp.log(
-            offset + slope * jnp.clip(y, 0.0, None))
+            offset + slope * jnp.clip(y, 0.0, None)
+        )
     else:
         difference = prediction - y
     return (factor * difference).reshape(-1)
@@ -161,6 +165,7 @@ def metrics(prediction: np.ndarray, measurements: Measurements, used: np.ndarray
         "rmse": float(np.sqrt(np.mean((f - y) ** 2))),
         "ngan_l2": float(np.sum(difference**2 * np.sin(ti) * np.sin(to))),
         "low_e1": float(np.sum(difference**2 * np.sin(ti))),
-        "low_e2": float(np.sum((np.log1p(np.clip(f, 0, None) * cos_i) - np.log1p(np.clip(y, 0, None) * cos_i)) ** 2
-                               * np.sin(ti))),
+        "low_e2": float(
+            np.sum((np.log1p(np.clip(f, 0, None) * cos_i) - np.log1p(np.clip(y, 0, None) * cos_i)) ** 2 * np.sin(ti))
+        ),
     }

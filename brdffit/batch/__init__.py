@@ -1,0 +1,57 @@
+"""Batched fits: one model, many independent problems (materials, texels), solved together.
+
+``fit_batch(problems, model)`` runs the same Levenberg–Marquardt solver and
+the same residuals as :func:`brdffit.fit`, but over a padded batch:
+
+1. **Starts**, vectorised: every problem is scored on a roughness grid
+   (kd, ks by two-variable non-negative least squares at each grid point),
+   and the best grid point is its start; the second best is kept for a retry.
+2. **Chunks**: a ``vmap`` of LM's ``while_loop`` runs every member for as
+   many steps as its slowest one, so problems are solved in chunks of
+   ``chunk_size`` (``lax.map`` over vmapped chunks), with at most
+   ``max_steps`` steps each.
+3. **Stragglers**: problems that did not converge are solved again, from
+   their second-best start and with ``retry_steps`` steps, and problems whose
+   coordinate ran off to a bound (kd → 0 for a metal) are re-solved with
+   that parameter held at the bound, as :func:`brdffit.fit` does.  Their
+   count is reported in :attr:`BatchResult.statistics`.
+4. **Blocks**: batches are streamed through in blocks of ``block_size``
+   problems (one compiled shape, a progress bar), so memory is bounded.
+
+Batches run on every device JAX sees: each block's chunks are split over
+the local devices with ``jax.shard_map``, one program per device (one
+device: no change; on a CPU, :func:`brdffit.use_cpu_cores` makes one device
+per core).
+Multi-host runs are JAX's own: call ``jax.distributed.initialize()`` in
+every process first; each chunk is then sharded over the global mesh with a
+:class:`jax.sharding.NamedSharding` (see the documentation page on batches).
+
+Modules: ``_problems.py`` (padded problems), ``_starts.py`` (grid starts),
+``_solve.py`` (chunks, blocks, straggler passes), ``_sharding.py`` (devices),
+``_fit.py`` (:func:`fit_batch`, statuses and standard errors), ``_result.py``
+(:class:`BatchResult`, :class:`BatchStatus`).
+"""
+
+from ._fit import fit_batch
+from ._problems import Problems, problems_from_arrays, problems_from_measurements
+from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, STATUS, BatchResult, BatchStatus
+from ._solve import BATCH_ATOL, BATCH_RTOL, DEFAULT_BLOCK, DEFAULT_CHUNK
+
+__all__ = [
+    "fit_batch",
+    "Problems",
+    "problems_from_arrays",
+    "problems_from_measurements",
+    "BatchResult",
+    "BatchStatus",
+    "STATUS",
+    "CONVERGED",
+    "RETRIED",
+    "NOT_CONVERGED",
+    "AT_BOUND",
+    "NO_DATA",
+    "BATCH_ATOL",
+    "BATCH_RTOL",
+    "DEFAULT_BLOCK",
+    "DEFAULT_CHUNK",
+]

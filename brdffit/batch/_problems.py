@@ -1,0 +1,136 @@
+"""Problems: many independent fitting problems padded to one shape (materials, texels)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..data import Measurements
+from ..fitting._residuals import LOSSES, loss_terms, sample_mask
+from ..geometry import directions_from_degrees
+
+
+@dataclass(frozen=True, eq=False)
+class Problems:
+    """A padded batch of least-squares problems for one residual form.
+
+    Arrays have a leading batch axis B and a padded sample axis N: ``wi``,
+    ``wo`` (B, N, 3) unit vectors; ``y``, ``factor``, ``offset``, ``slope``
+    (B, N, C).  Padding and masked samples have ``factor`` = 0, so they add
+    nothing to any residual.  ``n_values`` (B,) counts the weighted values.
+    """
+
+    wi: np.ndarray
+    wo: np.ndarray
+    y: np.ndarray
+    factor: np.ndarray
+    offset: np.ndarray
+    slope: np.ndarray
+    logarithmic: bool
+    loss: str
+    n_values: np.ndarray
+
+    def __len__(self) -> int:
+        return self.y.shape[0]
+
+    @property
+    def channels(self) -> int:
+        return self.y.shape[-1]
+
+    @property
+    def n_samples(self) -> int:
+        return self.y.shape[1]
+
+    def take(self, index) -> Problems:
+        """The problems at ``index`` (an index array or slice)."""
+        return Problems(
+            self.wi[index],
+            self.wo[index],
+            self.y[index],
+            self.factor[index],
+            self.offset[index],
+            self.slope[index],
+            self.logarithmic,
+            self.loss,
+            self.n_values[index],
+        )
+
+    def as_args(self):
+        return (self.wi, self.wo, self.y, self.factor, self.offset, self.slope)
+
+
+def problems_from_arrays(wi, wo, values, *, stderr=None, weight=None, loss: str | None = None) -> Problems:
+    """Problems from arrays: ``wi``, ``wo`` (B, N, 3) or (N, 3) shared; ``values`` (B, N) or (B, N, C).
+
+    ``weight`` (B, N) ≥ 0 masks samples (0 = unused, e.g. padding or a texel
+    a light does not reach); ``stderr`` like ``values`` enables the chi2
+    loss, which is then the default (else ``log``).
+    """
+    values = np.asarray(values, float)
+    if values.ndim == 2:
+        values = values[..., None]
+    if values.ndim != 3 or values.shape[-1] not in (1, 3):
+        raise ValueError(f"values must be (B, N) or (B, N, 3), not {values.shape}")
+    batch, n = values.shape[:2]
+    wi, wo = (np.broadcast_to(np.asarray(w, float), (batch, n, 3)) for w in (wi, wo))
+    weight = np.ones((batch, n)) if weight is None else np.broadcast_to(np.asarray(weight, float), (batch, n))
+    if np.any(~np.isfinite(weight)) or np.any(weight < 0):
+        raise ValueError("weights must be finite and ≥ 0")
+    if stderr is not None:
+        stderr = np.broadcast_to(np.asarray(stderr, float).reshape(values.shape), values.shape)
+        used_stderr = stderr[weight > 0]
+        if not np.all(np.isfinite(used_stderr) & (used_stderr > 0)):
+            raise ValueError("stderr must be finite and > 0 wherever the weight is > 0")
+        stderr = np.where(weight[..., None] > 0, stderr, 1.0)
+    loss = loss or ("chi2" if stderr is not None else "log")
+    if loss not in LOSSES:
+        raise ValueError(f"unknown loss {loss!r}; losses: {', '.join(LOSSES)}")
+    if loss == "chi2" and stderr is None:
+        raise ValueError("loss 'chi2' needs stderr")
+    used = (weight > 0) & (wi[..., 2] > 0) & (wo[..., 2] > 0)
+    values = np.where(used[..., None] & np.isfinite(values), values, 0.0)
+    cos_i = np.clip(wi[..., 2:3], 0.0, 1.0)
+    sin_i, sin_o = np.sqrt(1.0 - cos_i**2), np.sqrt(1.0 - np.clip(wo[..., 2:3], 0.0, 1.0) ** 2)
+    factor, offset, slope, logarithmic = loss_terms(
+        loss, values, stderr, np.where(used, weight, 0.0)[..., None], cos_i, sin_i, sin_o, used
+    )
+    factor = np.where(used[..., None], factor, 0.0)
+    n_values = np.sum(factor != 0, axis=(1, 2))
+    return Problems(
+        np.ascontiguousarray(wi), np.ascontiguousarray(wo), values, factor, offset, slope, logarithmic, loss, n_values
+    )
+
+
+def problems_from_measurements(
+    measurements: Sequence[Measurements],
+    *,
+    loss: str | None = None,
+    theta_max: float | None = None,
+    retro_hole: float | None = None,
+) -> Problems:
+    """Pad several :class:`Measurements` (any sample counts, same channels) into one batch."""
+    measurements = list(measurements)
+    if not measurements:
+        raise ValueError("no measurements to fit")
+    channels = {m.channels for m in measurements}
+    if len(channels) != 1:
+        raise ValueError("all measurements of a batch need the same channels (mono or RGB)")
+    with_stderr = [m.stderr is not None for m in measurements]
+    if loss in (None, "chi2") and any(with_stderr) and not all(with_stderr):
+        raise ValueError("some measurements have stderr and some do not: give loss= explicitly")
+    n = max(len(m) for m in measurements)
+    c = channels.pop()
+    batch = len(measurements)
+    wi, wo = np.tile([0.0, 0.0, 1.0], (batch, n, 1)), np.tile([0.0, 0.0, 1.0], (batch, n, 1))
+    values, weight = np.zeros((batch, n, c)), np.zeros((batch, n))
+    stderr = np.ones((batch, n, c)) if all(with_stderr) else None
+    for b, m in enumerate(measurements):
+        k = len(m)
+        wi[b, :k], wo[b, :k] = directions_from_degrees(m.theta_i, m.phi_i, m.theta_o, m.phi_o)
+        values[b, :k] = m.values.reshape(k, -1)
+        weight[b, :k] = np.where(sample_mask(m, theta_max, retro_hole), 1.0 if m.weight is None else m.weight, 0.0)
+        if stderr is not None:
+            stderr[b, :k] = m.stderr.reshape(k, -1)
+    return problems_from_arrays(wi, wo, values, stderr=stderr, weight=weight, loss=loss)

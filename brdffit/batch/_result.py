@@ -1,0 +1,118 @@
+"""The result of a batched fit: :class:`BatchResult` and the per-problem :class:`BatchStatus`."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..models import Model
+
+
+class BatchStatus(enum.IntEnum):
+    """How one problem of a batch ended; :attr:`BatchResult.status` holds these as integers.
+
+    ``BatchStatus(code).message`` says it in words.
+    """
+
+    CONVERGED = 0
+    CONVERGED_ON_RETRY = 1
+    NOT_CONVERGED = 2
+    AT_BOUND = 3
+    NO_DATA = 4
+
+    @property
+    def label(self) -> str:
+        """The lower-case name used in JSON and reports (``"converged_on_retry"``)."""
+        return self.name.lower()
+
+    @property
+    def message(self) -> str:
+        return _MESSAGES[self]
+
+
+_MESSAGES = {
+    BatchStatus.CONVERGED: "converged",
+    BatchStatus.CONVERGED_ON_RETRY: "converged when solved again from the second-best start",
+    BatchStatus.NOT_CONVERGED: "did not converge within the step budget (max_steps, then retry_steps)",
+    BatchStatus.AT_BOUND: "converged with a parameter held at its bound (no standard error for it)",
+    BatchStatus.NO_DATA: "no usable samples (every weight zero or masked)",
+}
+
+STATUS = tuple(status.label for status in BatchStatus)  # the labels in code order (the maps' JSON uses them)
+CONVERGED, RETRIED, NOT_CONVERGED, AT_BOUND, NO_DATA = BatchStatus
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Arrays over the batch: ``values`` and ``stderr`` (B, P) in ``names`` order, ``status`` (B,).
+
+    ``stderr`` is NaN where a parameter is fixed, at a bound or not
+    determined.  ``status`` holds :class:`BatchStatus` codes.
+    """
+
+    model: Model
+    loss: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    stderr: np.ndarray
+    status: np.ndarray
+    steps: np.ndarray
+    chi2: np.ndarray
+    dof: np.ndarray
+    starts: np.ndarray
+    statistics: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return self.values.shape[0]
+
+    @property
+    def converged(self) -> np.ndarray:
+        return np.isin(self.status, (CONVERGED, RETRIED, AT_BOUND))
+
+    @property
+    def reduced_chi2(self) -> np.ndarray:
+        return self.chi2 / np.maximum(self.dof, 1)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[:, self.names.index(name)]
+
+    def error(self, name: str) -> np.ndarray:
+        return self.stderr[:, self.names.index(name)]
+
+    def params(self, index: int) -> dict[str, float]:
+        """Problem ``index``'s parameters as a dict."""
+        return {name: float(v) for name, v in zip(self.names, self.values[index])}
+
+    def status_counts(self) -> dict[str, int]:
+        return {name: int(np.sum(self.status == code)) for code, name in enumerate(STATUS)}
+
+    def summary(self) -> str:
+        s = self.statistics
+        lines = [
+            f"[[Batch fit]] {self.model.name}, loss '{self.loss}': {len(self)} problems of "
+            f"{s.get('n_samples', '?')} samples × {self.model.channels} channel(s)"
+        ]
+        counts = self.status_counts()
+        lines.append("    status: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
+        if s.get("seconds"):
+            lines.append(
+                f"    time: {s['seconds']:.2f} s ({len(self) / s['seconds']:,.0f} fits/s), "
+                f"steps median {s['steps_median']:.0f}, max {s['steps_max']}"
+            )
+        ok = self.converged
+        lines.append(f"    {'parameter':<12}{'median':>12}{'p05':>12}{'p95':>12}{'median stderr':>15}")
+        for k, name in enumerate(self.names):
+            v = self.values[ok, k]
+            e = self.stderr[ok, k]
+            if not v.size:
+                continue
+            finite = e[np.isfinite(e)]
+            lines.append(
+                f"    {name:<12}{np.median(v):>12.5g}{np.quantile(v, 0.05):>12.5g}"
+                f"{np.quantile(v, 0.95):>12.5g}{(np.median(finite) if finite.size else math.nan):>15.4g}"
+            )
+        return "\n".join(lines)

@@ -1,0 +1,274 @@
+"""The chunked batched solve: LM over chunks of problems, in blocks, straggler passes and held bounds."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import lru_cache, partial
+
+import jax
+import jax.experimental.multihost_utils
+import jax.numpy as jnp
+import lineax as lx
+import numpy as np
+import optimistix as optx
+
+from .. import devices
+from .._compat import result_index
+from ..fitting._layout import Layout, residual_function, residuals_at
+from ..fitting._solver import levenberg_marquardt
+from ._problems import Problems
+from ._sharding import over_devices
+
+DEFAULT_CHUNK = 256
+CONTINUATION_CHUNK = 32
+# LM stops when every residual and coordinate changes by < atol + rtol·|value| in a step.  Residuals
+# are in noise units (chi2) or log units, so 1e-7 is far below any stderr, and it spares the
+# rounding-level steps a converged LM spends rejecting steps at 1e-10.
+BATCH_RTOL = 1e-7
+BATCH_ATOL = 1e-7
+DEFAULT_BLOCK = 16384
+# A problem that did not converge with a coordinate past these (a value within ~1e-4 of the
+# span from its bound) is solved again with that parameter held at the bound; the held
+# solution is kept only if its cost is no worse.
+BOUND_U = 9.0
+
+
+def _held(params: dict, layout: Layout, hold, held) -> dict:
+    """``params`` with free parameter k replaced by ``held[k]`` where ``hold[k]`` (per problem, traceable).
+
+    A held coordinate's column of J is then zero and LM's damped step leaves
+    it alone: one compiled solver serves every pattern of parameters held at
+    their bounds (a new Layout per pattern would compile one each).
+    """
+    params = dict(params)
+    for k, (name, *_) in enumerate(layout.free):
+        params[name] = jnp.where(hold[k], held[k], params[name])
+    return params
+
+
+def _held_residuals(u, args, layout: Layout):
+    *data, hold, held = args
+    return residuals_at(_held(layout.params(u), layout, hold, held), tuple(data), layout)
+
+
+@lru_cache(maxsize=256)
+def _held_residual_function(layout: Layout):
+    return partial(_held_residuals, layout=layout)
+
+
+@partial(jax.jit, static_argnums=(0, 3, 4, 5))
+def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
+    """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
+
+    ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see :func:`_held`).
+    Returns the solutions, result indices, step counts, costs and JᵀJ in
+    natural coordinates at the solutions (:func:`_final_normal_matrix`).
+    """
+    residuals = _held_residual_function(layout)
+    solver = levenberg_marquardt(rtol, atol)
+
+    def one(u, problem):
+        solution = optx.least_squares(residuals, solver, u, args=problem, max_steps=max_steps, throw=False)
+        r = residuals(solution.value, problem)
+        return (
+            solution.value,
+            result_index(solution.result),
+            solution.stats["num_steps"],
+            jnp.sum(r * r),
+            _final_normal_matrix(layout, solution),
+        )
+
+    return jax.lax.map(lambda chunk: jax.vmap(one)(*chunk), (u0, args))
+
+
+def _final_normal_matrix(layout: Layout, solution):
+    """JᵀJ in natural coordinates from the Jacobian LM holds at its solution (no new model evaluation).
+
+    optimistix keeps ∂r/∂u at the last accepted point, which is the
+    solution; each natural coordinate q_k is a function of u_k alone, so
+    ∂r/∂q = ∂r/∂u · diag(1 / (dq_k/du_k)).  Where that is not finite (a
+    coordinate saturated at a bound), and for mixtures (whose weights mix
+    coordinates), it is NaN: :func:`_standard_errors` then evaluates J
+    afresh (:func:`_batched_normal_matrix`).
+    """
+    size = len(layout.free) + (layout.n_lobes - 1 if layout.weights_free else 0)
+    if layout.weights_free:
+        return jnp.full((size, size), jnp.nan)
+    jac = lx.materialise(solution.state.f_info.jac).as_matrix()
+    slope = jnp.diag(jax.jacfwd(lambda u: jnp.stack([layout.params(u)[n] for n, *_ in layout.free]))(solution.value))
+    gram = (jac.T @ jac) / (slope[:, None] * slope[None, :])
+    return jnp.where(jnp.all(jnp.isfinite(gram)), gram, jnp.nan)
+
+
+def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
+    """:func:`_solve_chunks` with the chunks dealt over every device (:func:`over_devices`); numpy outputs."""
+    if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
+        mesh = devices.mesh("problem")
+        sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
+        out = _solve_chunks(
+            layout,
+            jax.device_put(u0, sharding),
+            tuple(jax.device_put(a, sharding) for a in args),
+            rtol,
+            atol,
+            max_steps,
+        )
+        return tuple(np.asarray(jax.experimental.multihost_utils.process_allgather(a, tiled=True)) for a in out)
+    return over_devices(_chunk_solver(layout, rtol, atol, max_steps), u0, args)
+
+
+@lru_cache(maxsize=256)
+def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int):
+    """:func:`_solve_chunks` of (u0, args), one object per setting (so that :func:`_spmd` caches it)."""
+    return lambda u0, args: _solve_chunks(layout, u0, args, rtol, atol, max_steps)
+
+
+@lru_cache(maxsize=64)
+def normal_matrix_function(layout: Layout):
+    return partial(_normal_matrices, layout)
+
+
+@partial(jax.jit, static_argnums=0)
+def _normal_matrices(layout: Layout, q, args):
+    """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
+    natural = replace(layout, natural=True)
+
+    def one(q_one, problem):
+        jac = jax.jacfwd(residual_function(natural))(q_one, problem)
+        return jac.T @ jac
+
+    return jax.vmap(one)(q, args)
+
+
+def no_holds(layout: Layout, count: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((count, len(layout.free)), bool), np.zeros((count, len(layout.free)))
+
+
+def _run(
+    layout: Layout,
+    u0: np.ndarray,
+    problems: Problems,
+    *,
+    chunk: int,
+    block: int,
+    rtol,
+    atol,
+    max_steps,
+    holds,
+    progress=None,
+    whole=False,
+):
+    """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
+
+    ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see :func:`_held`).
+    With several devices, each block holds a multiple of the device count of chunks.
+    """
+    n_devices = len(jax.devices())  # every block: a multiple of the device count of chunks
+    hosts = jax.process_count() > 1  # then each chunk is split over the global mesh: its width too
+    if hosts:
+        chunk = max(n_devices, int(math.ceil(chunk / n_devices)) * n_devices)
+    total = len(problems)
+    block = max(chunk, int(math.ceil(block / chunk)) * chunk)
+    out_u = np.empty_like(u0)
+    out_status, out_steps, out_cost = np.empty(total, int), np.empty(total, int), np.empty(total)
+    out_gram = None
+    args_all = problems.as_args() + tuple(holds)
+    for begin in range(0, total, block):
+        size, width = _bucket(min(block, total - begin), chunk, block, n_devices if hosts else 1, whole=whole)
+        n_chunks = int(math.ceil(size / width / n_devices)) * n_devices
+        size = n_chunks * width
+        index = np.arange(begin, begin + size)
+        index = np.where(index < total, index, begin)  # pad the last block with copies of its first problem
+
+        def shaped(a, index=index, n_chunks=n_chunks, width=width):
+            return a[index].reshape(n_chunks, width, *a.shape[1:])
+
+        u, status, steps, cost, gram = (
+            a.reshape(size, *a.shape[2:])
+            for a in _solve_on_devices(layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps)
+        )
+        count = min(block, total - begin)
+        done = slice(begin, begin + count)
+        if out_gram is None:
+            out_gram = np.empty((total, *gram.shape[1:]))
+        out_u[done], out_status[done], out_steps[done], out_cost[done] = (
+            u[:count],
+            status[:count],
+            steps[:count],
+            cost[:count],
+        )
+        out_gram[done] = gram[:count]
+        if progress is not None:
+            progress.update(count)
+    return out_u, out_status, out_steps, out_cost, out_gram
+
+
+def _bucket(count: int, chunk: int, block: int, multiple: int = 1, whole: bool = False) -> tuple[int, int]:
+    """(padded size, chunk width) for ``count`` problems: powers of two times ``multiple``.
+
+    Shapes are static under jit: rounding sizes to a few buckets bounds the
+    number of compilations (the straggler passes see every size), and a few
+    stragglers get a narrow chunk instead of a full one that would run all
+    its padding for their many steps.  ``whole``: whole chunks, no power of
+    two (the first pass over a batch: one shape, little padding).
+    """
+    width = min(chunk, multiple * (1 << max(int(math.ceil(count / multiple)) - 1, 0).bit_length()))
+    chunks = int(math.ceil(count / width))
+    if whole:
+        return min(block, width * chunks), width
+    return min(block, width * (1 << max(chunks - 1, 0).bit_length())), width
+
+
+def solve_phased(
+    layout: Layout,
+    u0: np.ndarray,
+    problems: Problems,
+    *,
+    first: int,
+    max_steps: int,
+    progress=None,
+    holds=None,
+    **kwargs,
+):
+    """Every problem gets ``first`` steps; only those still running continue, compacted, to ``max_steps``.
+
+    A vmapped ``while_loop`` runs as long as its slowest member, and a
+    converged LM spends its last steps rejecting steps at rounding level, so
+    one slow problem in a chunk would hold all the others.
+    """
+    first = min(first, max_steps)
+    holds = holds if holds is not None else no_holds(layout, len(problems))
+    u, result, steps, cost, gram = _run(
+        layout, u0, problems, max_steps=first, progress=progress, whole=True, holds=holds, **kwargs
+    )
+    running = np.flatnonzero(result != 0)
+    if running.size and max_steps > first:
+        # narrower chunks for the few that continue: each chunk runs as long as its slowest member
+        kwargs = dict(kwargs, chunk=min(kwargs["chunk"], CONTINUATION_CHUNK))
+        u_more, result_more, steps_more, cost_more, gram_more = _run(
+            layout,
+            u[running],
+            problems.take(running),
+            max_steps=max_steps - first,
+            holds=tuple(h[running] for h in holds),
+            **kwargs,
+        )
+        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more
+        steps[running] += steps_more
+    return u, result, steps, cost, gram
+
+
+def near_bounds(layout: Layout, u: np.ndarray) -> np.ndarray:
+    """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper."""
+    side = np.zeros((u.shape[0], len(layout.free)), int)
+    for k, (_, kind, lower, upper) in enumerate(layout.free):
+        if kind in ("logit", "log_logit"):
+            # p = lower + (upper − lower)·sigmoid(u) ≈ lower + (upper − lower)·eᵘ near the lower bound: over a
+            # wide range (an exponent n in [0, 10⁶]) u = −9 is still n = 123, so the threshold is set in p:
+            # p − lower < e⁻⁹ · min(upper − lower, 1)
+            low = -BOUND_U - (math.log(max(upper - lower, 1.0)) if kind == "logit" else 0.0)
+            side[:, k] = np.where(u[:, k] < low, -1, np.where(u[:, k] > BOUND_U, 1, 0))
+        elif kind in ("log", "shifted_log"):
+            side[:, k] = np.where(u[:, k] < -BOUND_U, -1, 0)
+    return side

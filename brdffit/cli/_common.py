@@ -1,0 +1,108 @@
+"""What every command shares: one-line errors (exit code 2), KEY=VALUE parsing, input and output checks."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2)."""
+
+    def error(self, message):
+        raise SystemExit(fail(f"{self.prog}: {message} (see {self.prog} --help)"))
+
+
+def fail(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def floats(text: str) -> list[float]:
+    try:
+        return [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def key_values(items, what, convert=float) -> dict:
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"{what} {item!r} is not KEY=VALUE")
+        try:
+            out[key.strip()] = convert(value.strip())
+        except ValueError:
+            raise ValueError(f"{what} {key.strip()}: cannot read {value.strip()!r} as a number") from None
+    return out
+
+
+def configure_cpu_devices() -> None:
+    """One JAX device per CPU core, so batches and walkers run on every core (:mod:`brdffit.devices`).
+
+    ``$BRDFFIT_CPU_DEVICES`` sets the count (``1``: JAX's single CPU device).
+    """
+    import os
+
+    from ..devices import use_cpu_cores
+
+    text = os.environ.get("BRDFFIT_CPU_DEVICES", "").strip()
+    try:
+        use_cpu_cores(int(text) if text else None)
+    except ValueError:
+        raise SystemExit(fail(f"BRDFFIT_CPU_DEVICES={text!r}: expected a whole number ≥ 1")) from None
+
+
+def read(path, fmt):
+    from ..io import read_csv, read_instrument
+
+    if fmt == "csv" and Path(path).suffix.lower() == ".binary":
+        fmt = "merl"  # a MERL file, recognised by its suffix
+    return read_csv(path) if fmt == "csv" else read_instrument(path, fmt)
+
+
+def bounds(items) -> dict:
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        parts = value.split(",")
+        if not sep or len(parts) != 2:
+            raise ValueError(f"bound {item!r} is not NAME=LOWER,UPPER")
+        try:
+            out[key.strip()] = (float(parts[0]), float(parts[1]))
+        except ValueError:
+            raise ValueError(f"bound {key.strip()}: cannot read {value!r} as two numbers") from None
+    return out
+
+
+def fit_arguments(args) -> dict:
+    return dict(
+        init=key_values(args.init, "init"),
+        fix=key_values(args.fix, "fix"),
+        bounds=bounds(args.bound),
+        loss=args.loss,
+        multistart=args.multistart,
+        theta_max=args.theta_max,
+        retro_hole=args.retro_hole,
+        options=key_values(args.option, "option", str),
+        max_steps=args.max_steps,
+    )
+
+
+def check_output(path, force, inputs=()):
+    if path is None:
+        return
+    if Path(path).exists() and not force:
+        raise ValueError(f"{path}: file exists (use --force to replace it)")
+    for other in inputs:
+        if Path(other).exists() and Path(path).resolve() == Path(other).resolve():
+            raise ValueError(f"{path}: refusing to overwrite the input file")
+
+
+def option_value(text: str):
+    try:
+        return float(text)
+    except ValueError:
+        return text

@@ -1,0 +1,86 @@
+"""``brdffit fit``: fit a model (or several, ranked) to a measurement file."""
+
+from __future__ import annotations
+
+import sys
+
+from ._common import check_output, fail, fit_arguments, read
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    from ..fitting import LOSS_HELP, LOSSES
+    from ..io import FORMATS
+
+    fit = commands.add_parser(
+        "fit",
+        help="fit a model (or several, ranked) to a measurement file",
+        description="Fit BRDF models by Levenberg–Marquardt. Prints an lmfit-style report; exit code 3 "
+        "when the fit does not converge (the JSON is still written).",
+    )
+    fit.add_argument("file", help="measurement CSV (or an instrument file with --format)")
+    fit.add_argument("--config", help="TOML file with a [fit] table (flags override it), e.g. configs/ngan2005.toml")
+    fit.add_argument(
+        "--model",
+        default="all",
+        help="model or mixture, a comma-separated list, or 'all' (default: all single-lobe models, ranked)",
+    )
+    fit.add_argument(
+        "--loss",
+        choices=LOSSES,
+        default=None,
+        help="residual form (default: chi2 with stderr, else log): "
+        + "; ".join(f"{k}: {v}" for k, v in LOSS_HELP.items()),
+    )
+    fit.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter, e.g. f0=0.04")
+    fit.add_argument("--init", action="append", metavar="NAME=VALUE", help="a starting value")
+    fit.add_argument("--bound", action="append", metavar="NAME=LO,HI", help="narrower bounds, e.g. sigma=0.05,0.5")
+    fit.add_argument("--option", action="append", metavar="NAME=VALUE", help="model option, e.g. masking=correlated")
+    fit.add_argument("--multistart", type=int, default=5, help="roughness starts (default 5)")
+    fit.add_argument("--theta-max", type=float, default=None, help="ignore samples with θi or θo above (degrees)")
+    fit.add_argument("--retro-hole", type=float, default=None, help="ignore samples with ωi, ωo closer than (degrees)")
+    fit.add_argument("--max-steps", type=int, default=500, help="solver step limit (default 500)")
+    fit.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    fit.add_argument("--json", help="write the result as JSON")
+    fit.add_argument("--plot", help="write a PNG of the fitted in-plane slices over the data")
+    fit.add_argument("--force", action="store_true", help="replace existing output files")
+    fit.add_argument("--quiet", action="store_true", help="no progress lines")
+    fit.set_defaults(run=run, **(config_defaults or {}).get("fit", {}))
+
+
+def run(args) -> int:
+    from ..fitting import compare, fit
+    from ..models import names
+    from ..report import plot_fit_slices, write_json
+
+    check_output(args.json, args.force, [args.file])
+    check_output(args.plot, args.force, [args.file])
+    measurements = read(args.file, args.format)
+    kwargs = fit_arguments(args)
+    requested = [part.strip() for part in args.model.split(",") if part.strip()]
+    if requested == ["all"] or len(requested) > 1:
+        models = names() if requested == ["all"] else requested
+        say = None if args.quiet else (lambda line: print(line, file=sys.stderr))
+        comparison = compare(measurements, models, progress=say, **kwargs)
+        print(comparison.table())
+        print(f"\nbest model: {comparison.best.model.name}\n{comparison.best.report()}")
+        results, payload, best = comparison.ranking, comparison.to_dict(), comparison.best
+    else:
+        best = fit(measurements, requested[0] if requested else "", throw=False, **kwargs)
+        print(best.report())
+        results, payload = [best], best.to_dict()
+    if args.json:
+        write_json(payload, args.json, overwrite=args.force)
+        print(f"wrote {args.json}")
+    if args.plot:
+        plot_fit_slices(measurements, results[:3], args.plot)
+        print(f"wrote {args.plot}")
+    if not best.converged:
+        return (
+            fail(
+                f"{best.model.name}: the fit did not converge: {best.statistics['status']}: "
+                f"{best.statistics['message']}"
+            )
+            and 3
+        )
+    return 0

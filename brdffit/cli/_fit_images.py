@@ -1,0 +1,79 @@
+"""``brdffit fit-images``: fit every texel of an image stack; write parameter maps."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ._common import fail, key_values, option_value
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    from ..batch import DEFAULT_CHUNK
+    from ..fitting import LOSSES
+
+    images = commands.add_parser(
+        "fit-images",
+        help="fit every texel of an image stack; write parameter maps (EXR + PNG previews)",
+        description="Fit a model to every texel of a stack of images of a flat sample (EXR, HDR, TIFF or PNG "
+        "through OpenImageIO), each under its own light, as described by STACK.toml (see docs/batches.md). Writes "
+        "DIR/params.exr (one named channel per parameter, NAME.stderr, status, reduced_chi2), DIR/maps.json "
+        "and DIR/previews/*.png. Exit code 3 when some texels did not converge.",
+    )
+    images.add_argument("stack", help="stack description (TOML)")
+    images.add_argument("--model", default="beckmann", help="model (default beckmann; RGB images fit RGB models)")
+    images.add_argument(
+        "--loss",
+        choices=LOSSES,
+        default=None,
+        help="residual form (default: chi2 when the stack has [noise], else log)",
+    )
+    images.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter, e.g. f0=0.04")
+    images.add_argument("--option", action="append", metavar="NAME=VALUE", help="model option")
+    images.add_argument(
+        "--chunk", type=int, default=DEFAULT_CHUNK, help=f"texels per vmapped chunk (default {DEFAULT_CHUNK})"
+    )
+    images.add_argument("--out", required=True, help="maps folder to write (never replaced without --force)")
+    images.add_argument("--force", action="store_true", help="replace an existing maps folder")
+    images.add_argument("--quiet", action="store_true", help="no progress bar")
+    images.set_defaults(run=run)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..batch import NO_DATA, NOT_CONVERGED, fit_batch
+    from ..svbrdf import load_stack, read_stack, stack_problems, write_maps
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise ValueError(f"{out}: already exists (use --force to replace it)")
+    stack = load_stack(args.stack)
+    if out.resolve() == stack.path.parent.resolve() or any(out.resolve() == f.parent for f in stack.files):
+        raise ValueError(f"{out}: refusing to write the maps into the folder of the input images")
+    images, channels = read_stack(stack)
+    n_images, height, width, _ = images.shape
+    problems = stack_problems(stack, images, loss=args.loss)
+    options = key_values(args.option, "--option", str)
+    if not args.quiet:
+        print(
+            f"{stack.path}: {n_images} images of {width}×{height} texels, {channels} channel(s); fitting "
+            f"{args.model} to {width * height:,} texels (loss {problems.loss})",
+            file=sys.stderr,
+        )
+    result = fit_batch(
+        problems,
+        args.model,
+        fix=key_values(args.fix, "--fix"),
+        chunk_size=args.chunk,
+        progress=not args.quiet,
+        options={k: option_value(v) for k, v in options.items()},
+    )
+    write_maps(out, result, height, width, source=str(stack.path), overwrite=args.force)
+    print(result.summary())
+    print(f"wrote {out}/params.exr, {out}/maps.json and {out}/previews/")
+    failed = int(np.sum(np.isin(result.status, (NOT_CONVERGED, NO_DATA))))
+    if failed:
+        return fail(f"{failed} texel(s) did not converge (status map: {out}/previews/status.png)") and 3
+    return 0

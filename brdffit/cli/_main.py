@@ -1,0 +1,158 @@
+"""The ``brdffit`` command line: a thin layer over the Python API, one module per command.
+
+Exit codes: 0 success; 2 bad input (a one-line ``error: …`` on stderr, no
+traceback); 3 a fit, posterior or texel fit that ran but did not converge
+(its outputs are still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .._caches import enable_compilation_cache
+from . import _convert, _demo, _export, _fit, _fit_images, _models, _posterior, _render, _show, _synth, _synth_images
+from ._common import Parser, configure_cpu_devices, fail
+
+# in the order of ``brdffit --help``
+COMMANDS = (_models, _synth, _show, _fit, _posterior, _demo, _convert, _fit_images, _synth_images, _render, _export)
+
+
+def build_parser(config_defaults=None) -> argparse.ArgumentParser:
+    """The argument parser; ``config_defaults[command]`` come from a ``--config`` file.
+
+    Repeatable flags (``--param``, ``--option``, ``--noise``) append to the
+    config's entries, and later entries win.
+    """
+    from .. import __version__
+
+    parser = Parser(prog="brdffit", description="Fit microfacet BRDF models to gonioreflectometer data.")
+    parser.add_argument("--version", action="version", version=f"brdffit {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for command in COMMANDS:
+        command.add_parser(commands, config_defaults)
+    return parser
+
+
+_CONFIG_KEYS = {
+    "synth": {
+        "model": "model",
+        "material": "material",
+        "params": "param",
+        "options": "option",
+        "rgb": "rgb",
+        "seed": "seed",
+        "out": "out",
+        "noise": "noise",
+        "design": None,
+    },
+    "fit": {
+        "model": "model",
+        "loss": "loss",
+        "fix": "fix",
+        "init": "init",
+        "bounds": "bound",
+        "multistart": "multistart",
+        "theta_max": "theta_max",
+        "retro_hole": "retro_hole",
+        "options": "option",
+        "max_steps": "max_steps",
+    },
+    "posterior": {
+        "model": "model",
+        "likelihood": "likelihood",
+        "priors": "prior",
+        "fix": "fix",
+        "walkers": "walkers",
+        "steps": "steps",
+        "burn": "burn",
+        "thin": "thin",
+        "seed": "seed",
+        "theta_max": "theta_max",
+        "retro_hole": "retro_hole",
+        "options": "option",
+    },
+}
+_DESIGN_CONFIG_KEYS = {
+    "kind": "design",
+    "theta_i": "theta_i",
+    "step": "step",
+    "phi_step": "phi_step",
+    "n": "n",
+    "distribution": "distribution",
+    "n_theta_h": "n_theta_h",
+    "n_theta_d": "n_theta_d",
+    "n_phi_d": "n_phi_d",
+    "theta_max": "theta_max",
+    "retro_hole": "retro_hole",
+}
+
+
+def _config_defaults(path, command: str) -> dict:
+    """argparse defaults for ``command`` from a TOML file's ``[command]`` table (flags override)."""
+    from ..io.toml import load_toml
+
+    config = load_toml(path, "config")
+    other = [name for name in _CONFIG_KEYS if name != command and name in config]
+    if other and command not in config:
+        raise ValueError(f"{path}: this is a [{other[0]}] config; brdffit {command} needs a [{command}] table")
+    config = config.get(command, config)
+    keys = _CONFIG_KEYS[command]
+    defaults = {}
+    for key, value in config.items():
+        if key not in keys:
+            raise ValueError(f"{path}: unknown key {key!r} in [{command}]; known keys: {', '.join(keys)}")
+        if key in ("design", "params", "options", "noise", "fix", "init", "priors") and not isinstance(value, dict):
+            raise ValueError(f"{path}: {key} must be a table ([{command}.{key}])")
+        if key == "design":
+            for design_key, design_value in value.items():
+                if design_key not in _DESIGN_CONFIG_KEYS:
+                    raise ValueError(
+                        f"{path}: unknown key design.{design_key}; known keys: {', '.join(_DESIGN_CONFIG_KEYS)}"
+                    )
+                defaults[_DESIGN_CONFIG_KEYS[design_key]] = design_value
+        elif key == "bounds":
+            if not isinstance(value, dict) or any(not isinstance(v, list) or len(v) != 2 for v in value.values()):
+                raise ValueError(f"{path}: bounds must be a table of [lower, upper] pairs, e.g. sigma = [0.05, 0.5]")
+            defaults["bound"] = [f"{k}={lo},{hi}" for k, (lo, hi) in value.items()]
+        elif isinstance(value, dict):
+            defaults[keys[key]] = [f"{k}={v}" for k, v in value.items()]
+        elif key == "model" and isinstance(value, list):
+            defaults["model"] = ",".join(value)
+        else:
+            defaults[keys[key]] = value
+    return defaults
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--config")
+    known, _ = pre.parse_known_args(argv)
+    command = argv[0] if argv else None
+    try:
+        defaults = _config_defaults(known.config, command) if known.config and command in _CONFIG_KEYS else {}
+    except ValueError as error:
+        return fail(str(error))
+    parser = build_parser({command: defaults} if defaults else {})
+    args = parser.parse_args(argv)
+    if not getattr(args, "run", None):
+        parser.print_help()
+        return 0
+    if getattr(args, "step", "unset") is None:
+        args.step = 5.0 if args.design == "hemisphere" else 1.0
+    if getattr(args, "theta_i", "unset") is None:
+        args.theta_i = [0, 20, 40, 60, 75] if args.design == "hemisphere" else [0, 15, 30, 45, 60, 75]
+    if args.command == "posterior" and not args.model:
+        return fail("brdffit posterior: give --model NAME (or model in the --config file)")
+    if args.command in ("fit", "demo", "synth", "show", "posterior", "fit-images", "synth-images", "render"):
+        enable_compilation_cache()
+    configure_cpu_devices()
+    try:
+        return args.run(args)
+    except ValueError as error:  # includes MeasurementFileError: file:line:column
+        return fail(str(error))
+    except OSError as error:  # an output that cannot be written
+        return fail(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
+    except KeyboardInterrupt:
+        return fail("interrupted")

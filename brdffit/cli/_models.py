@@ -1,0 +1,33 @@
+"""``brdffit models``: list the registered models, or describe one."""
+
+from __future__ import annotations
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    models = commands.add_parser("models", help="list the registered models, or describe one")
+    models.add_argument("name", nargs="?", help="a model or mixture, e.g. ggx or beckmann+beckmann")
+    models.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..models import LOBES, get
+
+    if args.name:
+        model = get(args.name)
+        print(f"{model.name}\n  S = {model.formula}")
+        for lobe in model.lobes:
+            print(f"  {lobe.name}: normalisation: {lobe.normalisation}; source: {lobe.source}")
+            if lobe.options:
+                print("  options: " + ", ".join(f"{k} (default {v})" for k, v in lobe.options))
+        print(f"  {'parameter':<12} {'default':>9}  {'bounds':<16} meaning")
+        for p in model.param_specs:
+            print(f"  {p.name:<12} {p.default:>9g}  {p.bounds_text:<16} {p.description}")
+        return 0
+    print("f_r = kd/π + ks·S(ωi, ωo),  zero when N·L ≤ 0 or N·V ≤ 0;  mixtures: a+b[+c], S = Σ w_k S_k")
+    print(f"{'model':<16} {'shape parameters [bounds]':<40} S")
+    for lobe in LOBES.values():
+        shape = ", ".join(f"{p.name} {p.bounds_text}" for p in lobe.params)
+        print(f"{lobe.name:<16} {shape:<40} {lobe.formula}")
+    print("\n'brdffit models NAME' gives defaults, normalisation and sources.")
+    return 0

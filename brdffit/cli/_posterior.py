@@ -1,0 +1,98 @@
+"""``brdffit posterior``: sample the posterior (emcee) and write a report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ._common import check_output, fail, key_values, read
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    from ..io import FORMATS
+    from ..sampling import LIKELIHOODS
+
+    post = commands.add_parser(
+        "posterior",
+        help="sample the posterior (emcee) and write a report",
+        description="Sample the posterior of a model with emcee (jitted JAX log-probability). Exit code 3 "
+        "when the chain has not converged (shorter than 50 τ, or R̂ > 1.01).",
+    )
+    post.add_argument("file", help="measurement CSV (or an instrument file with --format)")
+    post.add_argument("--config", help="TOML file with a [posterior] table (flags override it)")
+    post.add_argument("--model", required=False, default=None, help="model or mixture (required)")
+    post.add_argument(
+        "--likelihood",
+        choices=LIKELIHOODS,
+        default=None,
+        help="gaussian (default with stderr), lognormal (default without), student_t",
+    )
+    post.add_argument(
+        "--prior",
+        action="append",
+        metavar="NAME=PRIOR",
+        help="e.g. sigma='log_uniform(0.001,2)', f0='gaussian(0.04,0.01)', kd='fixed(0)'",
+    )
+    post.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter (a fixed prior)")
+    post.add_argument("--option", action="append", metavar="NAME=VALUE", help="model option")
+    post.add_argument("--walkers", type=int, default=None, help="walkers (default max(32, 2·dim + 2))")
+    post.add_argument("--steps", type=int, default=3000, help="steps per walker (default 3000)")
+    post.add_argument("--burn", type=int, default=None, help="burn-in steps (default steps/3)")
+    post.add_argument("--thin", type=int, default=1, help="thinning (default 1)")
+    post.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    post.add_argument("--theta-max", type=float, default=None, help="ignore samples with θ above (degrees)")
+    post.add_argument("--retro-hole", type=float, default=None, help="ignore samples with ωi, ωo closer than")
+    post.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    post.add_argument("--report", help="report folder to write (never replaced without --force)")
+    post.add_argument("--json", help="write summary.json here too")
+    post.add_argument("--force", action="store_true", help="replace existing outputs")
+    post.add_argument("--quiet", action="store_true", help="no progress bar")
+    post.set_defaults(run=run, **(config_defaults or {}).get("posterior", {}))
+
+
+def run(args) -> int:
+    from ..report import write_json
+    from ..report.posterior_report import write_posterior_report
+    from ..sampling import posterior
+
+    if args.report is None and args.json is None:
+        raise ValueError("give --report DIR (and/or --json OUT.json) for the results")
+    if args.report and Path(args.report).exists() and not args.force:
+        raise ValueError(f"{args.report}: already exists (use --force to replace it)")
+    check_output(args.json, args.force, [args.file])
+    measurements = read(args.file, args.format)
+    priors = dict(item.partition("=")[::2] for item in (args.prior or []))
+    if any(not k.strip() for k in priors):
+        raise ValueError("a --prior is not NAME=PRIOR")
+    fix = key_values(args.fix, "fix")
+    priors.update({k: f"fixed({v})" for k, v in fix.items()})
+    progress = not args.quiet and sys.stderr.isatty()
+    post = posterior(
+        measurements,
+        args.model,
+        priors=priors,
+        likelihood=args.likelihood,
+        walkers=args.walkers,
+        steps=args.steps,
+        burn=args.burn,
+        thin=args.thin,
+        seed=args.seed,
+        progress=progress,
+        theta_max=args.theta_max,
+        retro_hole=args.retro_hole,
+        options=key_values(args.option, "option", str),
+    )
+    print(post.report())
+    if args.report:
+        write_posterior_report(post, measurements, args.report, force=args.force)
+        print(
+            f"wrote {Path(args.report)}/ (report.html, summary.json, corner.png, trace.png, predictive.png, "
+            "correlation.png, chain.npz, posterior.nc)"
+        )
+    if args.json:
+        write_json(post.to_dict(), args.json, overwrite=args.force)
+        print(f"wrote {args.json}")
+    if not post.converged:
+        return fail(f"posterior of {post.model.name}: {post.diagnostics['message']}") and 3
+    return 0

@@ -1,0 +1,31 @@
+"""``brdffit show``: summarise a measurement file and plot its in-plane slices."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._common import read
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    from ..io import FORMATS
+
+    show = commands.add_parser("show", help="summarise a measurement file and plot its in-plane slices")
+    show.add_argument("file", help="measurement CSV (or an instrument file with --format)")
+    show.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    show.add_argument("--plot", help="PNG to write (default: FILE's name with .slices.png, here)")
+    show.add_argument("--no-plot", action="store_true", help="print the summary only")
+    show.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..report import plot_slices, summarize
+
+    measurements = read(args.file, args.format)
+    print(summarize(measurements))
+    if not args.no_plot:
+        target = Path(args.plot) if args.plot else Path(Path(args.file).stem + ".slices.png")
+        plot_slices(measurements, target, protect=[args.file])
+        print(f"plot          {target}")
+    return 0

@@ -1,0 +1,131 @@
+"""``brdffit synth``: write synthetic measurements of a known BRDF (data_synth)."""
+
+from __future__ import annotations
+
+from ._common import floats, key_values
+
+
+def add_parser(commands, config_defaults=None) -> None:
+    """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
+    synth = commands.add_parser(
+        "synth",
+        help="write synthetic measurements of a known BRDF",
+        description="Simulate a gonioreflectometer measuring a known model and write the CSV "
+        "(truth, design, noise and seed are recorded in its header).",
+    )
+    synth.add_argument(
+        "--config", help="TOML file with any of these settings (flags override it), e.g. configs/synth_two_lobe.toml"
+    )
+    synth.add_argument("--model", default="beckmann", help="model or mixture (default: beckmann)")
+    synth.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a truth parameter, repeatable (others take their defaults; see brdffit models NAME)",
+    )
+    synth.add_argument(
+        "--option",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a model option, e.g. masking=correlated or thread_phi=30",
+    )
+    synth.add_argument("--rgb", action="store_true", help="write r,g,b values (kd_r … ks_b parameters)")
+    synth.add_argument(
+        "--material",
+        default=None,
+        metavar="NAME",
+        help="measure a real material instead of a model: an NBRDF network, e.g. merl/blue-acrylic "
+        "(RGB; see brdffit.datasets.names())",
+    )
+    synth.add_argument(
+        "--design",
+        default="in_plane",
+        choices=["in_plane", "hemisphere", "random", "rusinkiewicz"],
+        help="acquisition design (default: in_plane)",
+    )
+    synth.add_argument(
+        "--theta-i",
+        type=floats,
+        default=None,
+        metavar="LIST",
+        help="incidence angles in degrees, comma-separated (in_plane, hemisphere)",
+    )
+    synth.add_argument("--step", type=float, default=None, help="θo step in degrees (in_plane: 1, hemisphere: 5)")
+    synth.add_argument("--phi-step", type=float, default=10.0, help="φo step in degrees (hemisphere)")
+    synth.add_argument("--n", type=int, default=2000, help="number of samples (random)")
+    synth.add_argument("--distribution", default="uniform", choices=["uniform", "cosine"], help="random design law")
+    synth.add_argument("--n-theta-h", type=int, default=45, help="θh samples (rusinkiewicz)")
+    synth.add_argument("--n-theta-d", type=int, default=45, help="θd samples (rusinkiewicz)")
+    synth.add_argument("--n-phi-d", type=int, default=90, help="φd samples (rusinkiewicz)")
+    synth.add_argument("--theta-max", type=float, default=85.0, help="drop θi or θo above this (degrees; default 85)")
+    synth.add_argument(
+        "--retro-hole",
+        type=float,
+        default=3.0,
+        help="drop samples with ωi and ωo closer than this (degrees; default 3)",
+    )
+    synth.add_argument(
+        "--noise",
+        action="append",
+        metavar="TERM=VALUE",
+        help="noise term, repeatable: gaussian, relative, shot, floor, outliers, outlier_scale "
+        "(default relative=0.01; relative=0 for none)",
+    )
+    synth.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    synth.add_argument("--out", default="synth.csv", help="output CSV (default synth.csv)")
+    synth.add_argument("--force", action="store_true", help="replace an existing output file")
+    synth.add_argument("--quiet", action="store_true", help="print nothing on success")
+    synth.set_defaults(run=run, **(config_defaults or {}).get("synth", {}))
+
+
+def run(args) -> int:
+    import data_synth
+
+    from ..io import write_csv
+    from ..models import get
+
+    if args.material and (args.param or args.option or args.rgb):
+        raise ValueError("--material measures a real material: it takes no --param, --option or --rgb")
+    options = key_values(args.option, "option", str)
+    model = None if args.material else get(args.model, channels=3 if args.rgb else 1, **options)
+    params = key_values(args.param, "parameter")
+    design_options = {"theta_max": args.theta_max, "retro_hole": args.retro_hole}
+    if args.design in ("in_plane", "hemisphere"):
+        design_options["theta_i"] = args.theta_i
+    if args.design == "in_plane":
+        design_options["step"] = args.step
+    if args.design == "hemisphere":
+        design_options.update(theta_step=args.step, phi_step=args.phi_step)
+    if args.design == "random":
+        design_options.update(n=args.n, distribution=args.distribution, seed=args.seed)
+    if args.design == "rusinkiewicz":
+        design_options.update(n_theta_h=args.n_theta_h, n_theta_d=args.n_theta_d, n_phi_d=args.n_phi_d)
+    design = data_synth.make_design(args.design, **design_options)
+    noise_spec = key_values(args.noise, "noise") if args.noise else {"relative": 0.01}
+    try:
+        noise = data_synth.Noise(**noise_spec)
+    except TypeError:
+        raise ValueError(
+            f"unknown noise term in {', '.join(noise_spec)}; terms: gaussian, relative, shot, floor, "
+            "outliers, outlier_scale"
+        ) from None
+    if args.material:
+        from ..datasets import synthesize_material
+
+        measurements = synthesize_material(args.material, design, noise, seed=args.seed)
+        write_csv(measurements, args.out, overwrite=args.force)
+        if not args.quiet:
+            print(
+                f"wrote {args.out}: {len(measurements)} RGB samples of {measurements.metadata['material']} "
+                f"(NBRDF), {args.design} design, noise {noise.describe() or 'none'}, seed {args.seed}"
+            )
+        return 0
+    measurements = data_synth.synthesize(model, params, design, noise, seed=args.seed)
+    write_csv(measurements, args.out, overwrite=args.force)
+    if not args.quiet:
+        described = ", ".join(f"{k}={v:g}" for k, v in measurements.metadata["params"].items())
+        print(
+            f"wrote {args.out}: {len(measurements)} samples of {model.name} ({described}), "
+            f"{args.design} design, noise {noise.describe() or 'none'}, seed {args.seed}"
+        )
+    return 0

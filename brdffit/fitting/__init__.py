@@ -1,0 +1,35 @@
+"""Fitting one model to one set of measurements: Levenberg–Marquardt with honest standard errors.
+
+The stage between a model and a posterior.  Modules:
+
+* ``_layout.py``: how a vector of unbounded coordinates maps to model parameters;
+* ``_starts.py``: starting points read from the data, the multistart grid;
+* ``_residuals.py``: the residual forms (:data:`LOSSES`), masks and fit metrics;
+* ``_solver.py``: optimistix's Levenberg–Marquardt as brdffit uses it, and the generic :func:`least_squares`;
+* ``_checks.py``: checks of a fit's inputs;
+* ``_single.py``: one model fitted (``fit_model``); ``_fit.py``: :func:`fit`, one model or several;
+* ``_result.py``: :class:`FitResult` and its report;
+* ``_comparison.py``: :func:`compare` and :class:`Comparison`.
+"""
+
+from ._comparison import Comparison, compare
+from ._fit import fit
+from ._layout import Layout
+from ._residuals import LOSS_HELP, LOSSES
+from ._result import FitError, FitResult
+from ._solver import ConvergenceError, LeastSquaresResult, NormalCholesky, least_squares
+
+__all__ = [
+    "Comparison",
+    "compare",
+    "Layout",
+    "LOSS_HELP",
+    "LOSSES",
+    "FitError",
+    "FitResult",
+    "fit",
+    "ConvergenceError",
+    "LeastSquaresResult",
+    "NormalCholesky",
+    "least_squares",
+]

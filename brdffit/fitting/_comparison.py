@@ -1,0 +1,156 @@
+"""Model comparison: several models fitted to one file and ranked by AIC (:class:`Comparison`)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+
+from .. import _caches
+from ..data import Measurements
+from ..models import get
+from ._result import FitResult
+from ._single import fit_model
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """Several models fitted to one file, ranked by AIC (BIC and reduced χ² beside it)."""
+
+    results: dict[str, FitResult]
+    errors: dict[str, str]
+
+    @property
+    def ranking(self) -> list[FitResult]:
+        return sorted(self.results.values(), key=lambda r: (not r.converged, r.statistics["aic"]))
+
+    @property
+    def best(self) -> FitResult:
+        return self.ranking[0]
+
+    def table(self) -> str:
+        ranked = self.ranking
+        best_aic = ranked[0].statistics["aic"] if ranked else 0.0
+        lines = [
+            f"{'rank':<5}{'model':<22}{'k':>3}{'reduced χ²':>14}{'AIC':>14}{'ΔAIC':>10}{'BIC':>14}{'rmse':>12}  status"
+        ]
+        for rank, r in enumerate(ranked, 1):
+            s = r.statistics
+            lines.append(
+                f"{rank:<5}{r.model.name:<22}{s['n_free']:>3}{s['reduced_chi2']:>14.5g}{s['aic']:>14.6g}"
+                f"{s['aic'] - best_aic:>10.4g}{s['bic']:>14.6g}{s['rmse']:>12.4g}  {s['status']}"
+            )
+        for name, message in self.errors.items():
+            lines.append(f"{'-':<5}{name:<22} failed: {message}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "ranking": [
+                {
+                    "model": r.model.name,
+                    "aic": r.statistics["aic"],
+                    "bic": r.statistics["bic"],
+                    "reduced_chi2": r.statistics["reduced_chi2"],
+                    "converged": r.converged,
+                }
+                for r in self.ranking
+            ],
+            "fits": {r.model.name: r.to_dict() for r in self.ranking},
+            "errors": self.errors,
+        }
+
+
+def _fit_for_comparison(measurements: Measurements, name: str, kwargs: dict, cache_dir: str | None = None):
+    """Fit one model of a comparison: (name, FitResult or None, error text or None, seconds)."""
+    if cache_dir:  # a worker process: use the parent's persistent compilation cache
+        _caches.use_compilation_cache(cache_dir)
+    options = dict(kwargs.get("options") or {})
+    model = get(
+        name,
+        channels=measurements.channels,
+        **{k: v for k, v in options.items() if any(k in dict(lobe.options) for lobe in get(name).lobes)},
+    )
+    own = {
+        key: {k: v for k, v in dict(kwargs.get(key) or {}).items() if k in model.param_names}
+        for key in ("fix", "init", "bounds")
+    }
+    started = time.perf_counter()
+    try:
+        result = fit_model(measurements, model, **{**kwargs, **own, "options": None}, throw=False)
+        return model.name, result, None, time.perf_counter() - started
+    except Exception as error:  # one model's failure is a row of the comparison, not the end of it
+        return (
+            model.name,
+            None,
+            f"{type(error).__name__}: {error}" if not isinstance(error, ValueError) else str(error),
+            time.perf_counter() - started,
+        )
+
+
+def _check_comparison_names(measurements, models, kwargs) -> None:
+    """A name in fix/init/bounds/options that no compared model has is an error, not silently dropped."""
+    known = set()
+    options = set()
+    for name in models:
+        model = get(name, channels=measurements.channels)
+        known |= set(model.param_names)
+        options |= {key for lobe in model.lobes for key, _ in lobe.options}
+    for key in ("fix", "init", "bounds"):
+        unknown = sorted(set(dict(kwargs.get(key) or {})) - known)
+        if unknown:
+            raise ValueError(
+                f"{key}: unknown parameter(s) {', '.join(unknown)} for the models compared ({', '.join(models)})"
+            )
+    unknown = sorted(set(dict(kwargs.get("options") or {})) - options)
+    if unknown:
+        raise ValueError(f"option(s) {', '.join(unknown)} apply to none of the models compared")
+
+
+def compare(
+    measurements: Measurements, models: Iterable[str], *, progress=None, workers: int = 1, **kwargs
+) -> Comparison:
+    """Fit each model (same loss and masks) and rank them; failures are listed, not raised.
+
+    ``progress``, if given, is called with a line of text after each model.
+    ``workers`` > 1 fits models in that many processes (compilation, not
+    solving, dominates a comparison and is single-threaded).  Processes are
+    spawned, so a script that uses ``workers`` needs an
+    ``if __name__ == "__main__":`` guard; the CLI uses two.
+    """
+    models = list(models)
+    _check_comparison_names(measurements, models, kwargs)
+    results, errors = {}, {}
+
+    def record(outcome):
+        name, result, error, seconds = outcome
+        if result is not None:
+            results[name] = result
+            text = f"reduced χ² {result.statistics['reduced_chi2']:.4g}"
+        else:
+            errors[name] = error
+            text = f"failed: {error}"
+        if progress:
+            progress(f"  [{len(results) + len(errors)}/{len(models)}] {name:<20} {text} ({seconds:.1f} s)")
+
+    if workers > 1 and len(models) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        cache_dir = jax.config.jax_compilation_cache_dir
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(models)), mp_context=context) as pool:
+            # mixtures compile longest: start them first so the pool stays balanced
+            order = sorted(models, key=lambda name: -name.count("+"))
+            futures = {name: pool.submit(_fit_for_comparison, measurements, name, kwargs, cache_dir) for name in order}
+            for name in models:
+                record(futures[name].result())
+    else:
+        for name in models:
+            record(_fit_for_comparison(measurements, name, kwargs))
+    if not results:
+        raise ValueError("no model could be fitted: " + "; ".join(f"{k}: {v}" for k, v in errors.items()))
+    return Comparison(results, errors)

@@ -1,0 +1,177 @@
+"""The result of a single fit: :class:`FitResult`, its lmfit-style report and JSON form."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._evaluate import evaluate
+from ..models import Model
+from ._solver import ConvergenceError
+from ._starts import SCREEN_STEPS
+
+CORRELATION_REPORT = 0.1
+DEGENERATE = 0.95
+
+
+class FitError(ConvergenceError):
+    """A fit that did not converge; ``.result`` is the :class:`FitResult` it reached."""
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """An immutable fit: values, standard errors, covariance, statistics, solver status."""
+
+    model: Model
+    loss: str
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    covariance: np.ndarray
+    covariance_names: tuple[str, ...]
+    fixed: tuple[str, ...]
+    derived: tuple[str, ...]
+    at_bound: dict[str, str]
+    statistics: dict[str, Any]
+    starts: dict[str, Any]
+    init: dict[str, float]
+    source: str | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.statistics["converged"])
+
+    @property
+    def correlations(self) -> dict[tuple[str, str], float]:
+        """Correlation coefficients of every pair of estimated parameters."""
+        sd = np.sqrt(np.diag(self.covariance))
+        out = {}
+        for i, a in enumerate(self.covariance_names):
+            for j in range(i + 1, len(self.covariance_names)):
+                if np.isfinite(sd[i]) and np.isfinite(sd[j]) and sd[i] > 0 and sd[j] > 0:
+                    out[(a, self.covariance_names[j])] = float(self.covariance[i, j] / (sd[i] * sd[j]))
+        return out
+
+    @property
+    def degenerate_pairs(self) -> list[tuple[str, str, float]]:
+        return [
+            (a, b, c)
+            for (a, b), c in self.correlations.items()
+            if abs(c) > DEGENERATE and a not in self.derived and b not in self.derived
+        ]
+
+    def predict(self, theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
+        """The fitted BRDF (1/sr) at angles in degrees."""
+        return evaluate(self.model, self.values, theta_i, phi_i, theta_o, phi_o)
+
+    def warnings(self) -> list[str]:
+        notes = []
+        if not self.converged:
+            notes.append(f"not converged: {self.statistics['status']}: {self.statistics['message']}")
+        for name, side in self.at_bound.items():
+            notes.append(f"{name} is at its {side} bound: no standard error (the data push it out of range)")
+        for a, b, c in self.degenerate_pairs:
+            notes.append(
+                f"{a} and {b} are nearly degenerate (correlation {c:+.3f}): their ± are not separately meaningful"
+            )
+        for name, value in self.stderr.items():
+            if value is None and name not in self.fixed and name not in self.at_bound and name in self.covariance_names:
+                notes.append(f"{name} is not determined by the data (singular JᵀJ)")
+        if self.starts["converged"] and self.starts["agreed"] < min(2, self.starts["count"]):
+            notes.append("only one start reached the best minimum: try --multistart with more starts")
+        return notes
+
+    def report(self, min_correlation: float = CORRELATION_REPORT) -> str:
+        """A text report in the style of lmfit's ``fit_report``."""
+        s = self.statistics
+        scaled = "scaled by reduced χ² (no stderr)" if s["covariance_scaled"] else "from stderr (not scaled)"
+        lines = [
+            "[[Fit Statistics]]",
+            f"    # model              = {self.model.name}" + (f" {self.options}" if self.options else ""),
+            f"    # fitting method     = Levenberg–Marquardt (optimistix), loss '{self.loss}'",
+            f"    # data file          = {self.source or '(in memory)'}",
+            f"    # steps              = {s['steps']}",
+            f"    # data points        = {s['n_values']} ({s['n_samples']} samples × {s['channels']} channel(s))",
+            f"    # variables          = {s['n_free']}",
+            f"    chi-square         = {s['chi2']:.6g}",
+            f"    reduced chi-square = {s['reduced_chi2']:.6g}",
+            f"    Akaike info crit   = {s['aic']:.6g}",
+            f"    Bayesian info crit = {s['bic']:.6g}",
+            f"    rmse               = {s['rmse']:.6g} 1/sr",
+            f"    status             = {s['status']}",
+            f"    starts             = {self.starts['count']} ({self.starts['agreed']} reached the best minimum; "
+            f"{self.starts['converged']} settled within the {SCREEN_STEPS} screening steps)",
+            f"    uncertainties      = JᵀJ at the optimum, {scaled}",
+            "[[Variables]]",
+        ]
+        width = max(len(n) for n in self.values) + 1
+        for name, value in self.values.items():
+            label = f"    {name + ':':<{width}} {value:<12.6g}"
+            error = self.stderr.get(name)
+            if name in self.fixed:
+                lines.append(f"{label} (fixed)")
+            elif name in self.at_bound:
+                lines.append(f"{label} (at {self.at_bound[name]} bound)")
+            elif error is None:
+                lines.append(f"{label} +/- ? (undetermined)")
+            else:
+                relative = f"({abs(error / value) * 100:.2f}%)" if value else ""
+                derived = " (derived: 1 − Σ other weights)" if name in self.derived else ""
+                lines.append(
+                    f"{label} +/- {error:<10.4g} {relative} (init = {self.init.get(name, value):.4g}){derived}"
+                )
+        # the derived weight's correlations restate Σ w = 1: leave them out
+        pairs = sorted(
+            (
+                (abs(c), a, b, c)
+                for (a, b), c in self.correlations.items()
+                if abs(c) > min_correlation and a not in self.derived and b not in self.derived
+            ),
+            reverse=True,
+        )
+        lines.append(f"[[Correlations]] (unreported correlations are < {min_correlation:.3f})")
+        lines += [f"    C({a}, {b}) = {c:+.4f}" for _, a, b, c in pairs] or ["    (none)"]
+        notes = self.warnings()
+        if notes:
+            lines.append("[[Warnings]]")
+            lines += [f"    {note}" for note in notes]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: model, params (value, stderr), statistics, correlations and more."""
+        params = {}
+        for name, value in self.values.items():
+            entry = {"value": value, "stderr": self.stderr.get(name)}
+            if name in self.fixed:
+                entry["fixed"] = True
+            if name in self.at_bound:
+                entry["at_bound"] = self.at_bound[name]
+            if name in self.derived:
+                entry["derived"] = True
+            entry["init"] = self.init.get(name, value)
+            params[name] = entry
+        return {
+            "model": self.model.name,
+            "options": self.options,
+            "channels": self.model.channels,
+            "loss": self.loss,
+            "source": self.source,
+            "params": params,
+            "statistics": self.statistics,
+            "correlations": {f"{a},{b}": c for (a, b), c in self.correlations.items()},
+            "covariance": {
+                "names": list(self.covariance_names),
+                "matrix": [[finite_or_none(v) for v in row] for row in self.covariance],
+            },
+            "starts": self.starts,
+            "warnings": self.warnings(),
+        }
+
+
+def finite_or_none(value):
+    return float(value) if np.isfinite(value) else None

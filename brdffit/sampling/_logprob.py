@@ -1,0 +1,176 @@
+"""The log-probability emcee samples: a jitted JAX function vmapped over walkers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache, partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import NamedSharding, PartitionSpec
+
+from .. import devices
+from ..data import Measurements
+from ..fitting._layout import Layout
+from ..fitting._residuals import prepare, residual_vector
+from ._priors import Prior
+
+LIKELIHOODS = ("gaussian", "lognormal", "student_t")
+
+
+@dataclass(frozen=True)
+class Target:
+    """The static part of a log-probability (hashable: a jit static argument)."""
+
+    layout: Layout  # natural coordinates: free params, then w_0 … w_{K−2}
+    priors: tuple[tuple[str, Prior, float, float], ...]  # (name, prior, lower, upper) per free param
+    likelihood: str
+    nuisance: bool  # ln_sigma is sampled
+    nu: float
+    logarithmic: bool
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return (
+            tuple(entry[0] for entry in self.layout.free)
+            + self.layout.weight_coordinates
+            + (("ln_sigma",) if self.nuisance else ())
+        )
+
+
+def _log_probability(theta, args, target: Target):
+    wi, wo, y, factor, offset, slope, inverse_scale, count = args
+    layout = target.layout
+    n_model = layout.n_free
+    params = layout.params(theta[:n_model])
+    log_prior = 0.0
+    for index, (_, prior, lower, upper) in enumerate(target.priors):
+        log_prior = log_prior + prior.log_density(theta[index], lower, upper)
+    if layout.weights_free:  # a flat Dirichlet prior: every weight in [0, 1]
+        weights = jnp.stack([params[f"w_{k}"] for k in range(layout.n_lobes)])
+        log_prior = log_prior + jnp.where(jnp.all((weights >= 0) & (weights <= 1)), 0.0, -jnp.inf)
+    prediction = layout.model.brdf(params, wi, wo).reshape(y.shape)
+    r = residual_vector(prediction, y, factor, offset, slope, target.logarithmic) * inverse_scale.reshape(-1)
+    log_scale = 0.0
+    if target.nuisance:
+        ln_sigma = theta[-1]
+        log_prior = log_prior + jnp.where((ln_sigma > -20.0) & (ln_sigma < 5.0), 0.0, -jnp.inf)
+        r = r * jnp.exp(-ln_sigma)
+        log_scale = count * ln_sigma
+    if target.likelihood == "student_t":
+        log_like = -0.5 * (target.nu + 1.0) * jnp.sum(jnp.log1p(r * r / target.nu)) - log_scale
+    else:
+        log_like = -0.5 * jnp.sum(r * r) - log_scale
+    total = log_prior + log_like
+    return jnp.where(jnp.isfinite(total), total, -jnp.inf)
+
+
+# XLA:CPU hands the sum over samples to a YNNPACK "library fusion", which splits it from the fused
+# element-wise loop: every (walker, sample) term is written to memory and read back.  Without it a
+# posterior call is about twice as fast (benchmarks/bench_posterior.py; CHANGELOG.md, 0.1.0).
+_CPU_COMPILER_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": ""}
+
+
+@lru_cache(maxsize=1)
+def _compiler_options() -> dict[str, str]:
+    """``_CPU_COMPILER_OPTIONS`` on a CPU backend whose XLA knows them; otherwise none."""
+    if jax.default_backend() != "cpu":
+        return {}
+    try:
+        jax.jit(lambda x: x + 1.0, compiler_options=_CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()
+    except Exception:  # noqa: BLE001 — an XLA without the option: compile as usual
+        return {}
+    return dict(_CPU_COMPILER_OPTIONS)
+
+
+# On a CPU a second device does not pay for a call this short: one device with every thread on one
+# core (devices.one_core) was faster than the walkers split over two devices (benchmarks/bench_posterior.py).
+SHARD_WALKERS_ON_CPU = False
+
+
+def _over_walkers(target: Target):
+    """(θ (W, D), data) → log p (W,): the log-probability vmapped over walkers."""
+    return jax.vmap(partial(_log_probability, target=target), in_axes=(0, None))
+
+
+def _jit(function):
+    """``jax.jit`` with ``_CPU_COMPILER_OPTIONS`` where they apply."""
+    return jax.jit(function, compiler_options=_compiler_options() or None)
+
+
+@lru_cache(maxsize=128)
+def _batched(target: Target):
+    """The walker log-probability with the data as arguments: one compilation per target and shape."""
+    return _jit(_over_walkers(target))
+
+
+# When the data are constants of the program (see walker_log_probability), each call is cheaper in
+# proportion to the number of values, but each dataset costs its own compilation, where the argument
+# form compiles once per target and shape.  Constants pay from about a million values × steps (two
+# calls a step; the measurements are in CHANGELOG.md, 0.1.0).
+CONSTANT_DATA_FROM = 1_000_000
+
+
+def walker_log_probability(target: Target, args, constant_data: bool = False):
+    """emcee's vectorised log-probability: a numpy (W, D) array of walkers → (W,).
+
+    With ``constant_data`` the data are constants of the compiled program,
+    not arguments: XLA then computes every term that depends on the
+    directions only (half vectors, cot θ, 1/cos⁴θh, …) once, at compile
+    time, and a call computes only what depends on the walkers.  That is
+    a compilation per dataset (see ``CONSTANT_DATA_FROM``).
+
+    With several accelerators (GPUs) the walkers are sharded over them and
+    the data replicated: each device evaluates its share of the walkers, no
+    communication between them.  A walker count that does not divide evenly
+    is padded with copies of the last walker.  CPU devices are not used this
+    way (see ``SHARD_WALKERS_ON_CPU``).
+    """
+    if constant_data:
+        data = tuple(np.asarray(a) for a in args)
+        walkers = _over_walkers(target)
+        compiled = _jit(lambda theta: walkers(theta, data))
+
+        def log_prob(theta, _):
+            return compiled(theta)
+    else:
+        log_prob = _batched(target)
+    mesh = devices.mesh("walker") if SHARD_WALKERS_ON_CPU or jax.default_backend() != "cpu" else None
+    if mesh is None:
+        return lambda theta: np.asarray(log_prob(np.asarray(theta, np.float64), args))
+    rows = NamedSharding(mesh, PartitionSpec("walker"))
+    replicated = None if constant_data else jax.device_put(args, NamedSharding(mesh, PartitionSpec()))
+    count = mesh.size
+
+    def sharded(theta):
+        theta = np.asarray(theta, np.float64)
+        pad = -len(theta) % count
+        if pad:
+            theta = np.concatenate([theta, np.repeat(theta[-1:], pad, axis=0)])
+        return np.asarray(log_prob(jax.device_put(theta, rows), replicated))[: len(theta) - pad]
+
+    return sharded
+
+
+def in_halves(log_prob, theta: np.ndarray) -> np.ndarray:
+    """``log_prob`` over the walkers in emcee's two halves (every other walker): the shapes emcee calls with,
+    so that a compiled-in dataset is not compiled again for the whole ensemble."""
+    values = np.empty(len(theta))
+    values[0::2], values[1::2] = log_prob(theta[0::2]), log_prob(theta[1::2])
+    return values
+
+
+def likelihood_arguments(measurements: Measurements, likelihood: str, nuisance: bool, mask) -> tuple:
+    loss = "log" if likelihood == "lognormal" else ("chi2" if not nuisance else "absolute")
+    data = prepare(measurements, loss, mask)
+    if likelihood == "lognormal" and not nuisance:
+        # the relative stderr of ln y is stderr/|y|
+        y = measurements.values.reshape(len(measurements), -1)
+        stderr = measurements.stderr.reshape(len(measurements), -1)
+        inverse_scale = np.abs(y) / stderr
+    else:
+        inverse_scale = np.ones_like(data.y)
+    count = float(data.n_values)
+    arrays = data.as_args() + (inverse_scale, np.asarray(count))
+    return data, tuple(jnp.asarray(a, jnp.float64) for a in arrays)

@@ -1,0 +1,181 @@
+"""The result of posterior sampling: :class:`Posterior`, immutable, with its diagnostics."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..fitting import FitResult
+from ._diagnostics import QUANTILES
+
+
+@dataclass(frozen=True, eq=False)
+class Posterior:
+    """An immutable posterior sample with its summaries and diagnostics."""
+
+    model: Any
+    names: tuple[str, ...]
+    chain: np.ndarray  # (steps, walkers, parameters), burn-in included
+    log_prob: np.ndarray  # (steps, walkers)
+    burn: int
+    thin: int
+    likelihood: str
+    priors: dict[str, str]
+    fixed: dict[str, float]
+    fit: FitResult
+    diagnostics: dict[str, Any]
+    derived: tuple[str, ...] = ()
+    source: str | None = None
+    seed: int | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.diagnostics["converged"])
+
+    @property
+    def samples(self) -> np.ndarray:
+        """(n, P) samples after burn-in and thinning, derived weights appended."""
+        flat = self.chain[self.burn :: self.thin].reshape(-1, self.chain.shape[2])
+        if self.derived:
+            weights = [i for i, n in enumerate(self.names) if n.startswith("w_")]
+            flat = np.column_stack([flat, 1.0 - flat[:, weights].sum(axis=1)])
+        return flat
+
+    @property
+    def sample_names(self) -> tuple[str, ...]:
+        return self.names + self.derived
+
+    def sample(self, name: str) -> np.ndarray:
+        return self.samples[:, self.sample_names.index(name)]
+
+    def summary(self) -> dict[str, dict[str, float]]:
+        """median, mean, std and the 2.5/16/84/97.5 % quantiles of every parameter."""
+        out = {}
+        for index, name in enumerate(self.sample_names):
+            values = self.samples[:, index]
+            q = np.percentile(values, list(QUANTILES.values()))
+            entry = {"median": float(q[2]), "mean": float(values.mean()), "std": float(values.std(ddof=1))}
+            entry.update({k: float(v) for k, v in zip(QUANTILES, q) if k != "q50"})
+            out[name] = entry
+        return out
+
+    def interval(self, name: str, level: float = 0.68) -> tuple[float, float]:
+        """The central credible interval of ``name`` at ``level``."""
+        tail = 50.0 * (1.0 - level)
+        low, high = np.percentile(self.sample(name), [tail, 100.0 - tail])
+        return float(low), float(high)
+
+    def correlation(self) -> np.ndarray:
+        return np.corrcoef(self.samples[:, : len(self.names)].T) if len(self.names) > 1 else np.ones((1, 1))
+
+    def rank_correlation(self) -> np.ndarray:
+        """Spearman rank correlations: they also catch curved degeneracies (ks · f0 = const)."""
+        from scipy.stats import spearmanr
+
+        if len(self.names) < 2:
+            return np.ones((1, 1))
+        return np.atleast_2d(spearmanr(self.samples[:, : len(self.names)]).statistic)
+
+    def degenerate_pairs(self, limit: float = 0.95) -> list[tuple[str, str, float]]:
+        """Pairs whose rank correlation exceeds ``limit`` in magnitude."""
+        c = self.rank_correlation()
+        return [
+            (a, b, float(c[i, j]))
+            for i, a in enumerate(self.names)
+            for j, b in enumerate(self.names)
+            if j > i and abs(c[i, j]) > limit
+        ]
+
+    def warnings(self) -> list[str]:
+        notes = [] if self.converged else [self.diagnostics["message"]]
+        for a, b, c in self.degenerate_pairs():
+            notes.append(
+                f"{a} and {b} are nearly degenerate (posterior rank correlation {c:+.3f}): the data constrain "
+                "a combination, not each one; their marginal intervals are wide or prior-driven"
+            )
+        for name, side in self.fit.at_bound.items():
+            notes.append(f"{name} sits at its {side} bound in the LM fit: its posterior is one-sided")
+        return notes
+
+    def to_dict(self) -> dict[str, Any]:
+        """summary.json: model, params (quantiles), diagnostics, priors, the LM fit."""
+        return {
+            "model": self.model.name,
+            "options": self.options,
+            "likelihood": self.likelihood,
+            "source": self.source,
+            "params": self.summary(),
+            "fixed": self.fixed,
+            "priors": self.priors,
+            "diagnostics": self.diagnostics,
+            "warnings": self.warnings(),
+            "lm_fit": {
+                name: {"value": self.fit.values[name], "stderr": self.fit.stderr.get(name)} for name in self.fit.values
+            },
+        }
+
+    def save_npz(self, path) -> None:
+        """The full chain, log-probabilities and names as a numpy ``.npz``."""
+        from ..io._atomic import atomic_write
+
+        with atomic_write(path, "wb") as stream:
+            np.savez(
+                stream,
+                chain=self.chain,
+                log_prob=self.log_prob,
+                names=np.array(self.names),
+                burn=self.burn,
+                thin=self.thin,
+            )
+
+    def to_inference_data(self):
+        """An ArviZ ``InferenceData`` (walkers as chains, burn-in dropped)."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import arviz as az
+        kept = self.chain[self.burn :: self.thin]  # (draws, walkers, P)
+        posterior = {name: kept[:, :, i].T for i, name in enumerate(self.names)}
+        return az.from_dict(
+            posterior=posterior,
+            sample_stats={"lp": self.log_prob[self.burn :: self.thin].T},
+            attrs={"model": self.model.name, "likelihood": self.likelihood},
+        )
+
+    def report(self) -> str:
+        d = self.diagnostics
+        lines = [
+            f"[[Posterior]] {self.model.name}, likelihood {self.likelihood}, {d['walkers']} walkers × "
+            f"{d['steps']} steps (burn {d['burn']}, thin {self.thin}); acceptance {d['acceptance_fraction']:.3f}",
+            f"    {'parameter':<12}{'median':>12}{'68 % interval':>28}{'95 % interval':>28}{'LM ± stderr':>26}"
+            f"{'τ':>8}{'ESS':>8}{'R̂':>8}",
+        ]
+        for name in self.sample_names:
+            low68, high68 = self.interval(name, 0.68)
+            low95, high95 = self.interval(name, 0.95)
+            stderr = self.fit.stderr.get(name)
+            if name not in self.fit.values:  # ln_sigma: sampled here, not a parameter of the fit
+                lm = "—"
+            else:
+                lm = f"{self.fit.values[name]:.5g} ± {stderr:.2g}" if stderr else f"{self.fit.values[name]:.5g}"
+            tau = d["autocorr_time"].get(name)
+            ess = d["ess"].get(name)
+            rhat = d["rhat"].get(name)
+            lines.append(
+                f"    {name:<12}{np.median(self.sample(name)):>12.5g}{f'[{low68:.5g}, {high68:.5g}]':>28}"
+                f"{f'[{low95:.5g}, {high95:.5g}]':>28}{lm:>26}"
+                f"{'' if tau is None else f'{tau:.1f}':>8}{'' if ess is None else f'{ess:.0f}':>8}"
+                f"{'' if rhat is None else f'{rhat:.3f}':>8}"
+            )
+        lines.append(f"    converged: {'yes' if self.converged else 'NO'} — {d['message']}")
+        notes = [note for note in self.warnings() if note != d["message"]]
+        if notes:
+            lines.append("[[Warnings]]")
+            lines += [f"    {note}" for note in notes]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()

@@ -1,0 +1,212 @@
+"""Posterior sampling with emcee and a jitted, vmapped JAX log-probability.
+
+The log-probability is built from the same model, parameter layout and
+residual code as the fit (``brdffit/fitting``):
+
+    log p(θ | y) = Σ_j log prior_j(θ_j) + log L(y | θ)
+
+Likelihoods (``likelihood=``):
+
+- ``gaussian``: r = (f − y)/stderr, log L = −½ Σ r².  Without stderr the noise
+  scale s is a sampled nuisance ``ln_sigma`` (as lmfit's ``__lnsigma``):
+  r = (f − y)/s, log L = −½ Σ r² − N ln s.
+- ``lognormal`` (relative noise): r = ln f − ln y over the relative stderr
+  stderr/|y|, or over s = exp(ln_sigma) without stderr.
+- ``student_t`` (outliers; ``nu`` degrees of freedom, default 4):
+  log L = −(ν+1)/2 Σ ln(1 + r²/ν) (− N ln s with the nuisance scale).
+
+Walkers start in a small ball around the Levenberg–Marquardt optimum (fitting
+first when no fit is given), every walker inside the prior support.
+Convergence needs a chain of at least 50 integrated autocorrelation times
+after burn-in and a split R̂ ≤ 1.01 for every parameter; otherwise the result
+says "not converged" and how many steps it would need.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import jax
+import numpy as np
+
+from .. import devices
+from .._numerics import float64
+from ..data import Measurements
+from ..fitting import FitResult
+from ..fitting import fit as run_fit
+from ..fitting._layout import Layout
+from ..fitting._residuals import sample_mask
+from . import _logprob  # read at call time, so the threshold and the builder can be replaced in tests
+from ._diagnostics import chain_diagnostics
+from ._logprob import LIKELIHOODS, Target, in_halves, likelihood_arguments
+from ._priors import Prior, default_prior, parse_prior
+from ._result import Posterior
+
+
+def _resolve_priors(model, free, bounds, priors: Mapping[str, Any]) -> tuple[dict[str, Prior], dict[str, float]]:
+    chosen, fixed = {}, {}
+    unknown = [name for name in priors if name not in model.param_names]
+    if unknown:
+        raise ValueError(
+            f"priors: unknown parameter(s) {', '.join(unknown)} for model {model.name}; "
+            f"its parameters are {', '.join(model.param_names)}"
+        )
+    weights = [f"w_{k}" for k in range(len(model.lobes))] if model.is_mixture else []
+    for name in weights:
+        if name in priors:
+            prior = parse_prior(priors[name])
+            if prior.kind != "fixed":
+                raise ValueError(
+                    f"prior on {name}: mixture weights take a flat Dirichlet prior; only fixed(…) may be given"
+                )
+            fixed[name] = prior.a
+    if fixed and len(weights) == 2 and len(fixed) == 1:
+        given = next(iter(fixed))
+        fixed[weights[1 - weights.index(given)]] = 1.0 - fixed[given]
+    if fixed and (len(fixed) != len(weights) or abs(sum(fixed.values()) - 1.0) > 1e-9):
+        raise ValueError("fix all mixture weights (summing to 1) or none")
+    for spec in model.param_specs:
+        if spec.name in weights:
+            continue
+        prior = parse_prior(priors[spec.name]) if spec.name in priors else default_prior(spec, *bounds[spec.name])
+        if prior.kind == "fixed":
+            spec.check(prior.a)
+            fixed[spec.name] = prior.a
+        else:
+            chosen[spec.name] = prior
+    return chosen, fixed
+
+
+@float64
+def posterior(
+    measurements: Measurements,
+    model,
+    *,
+    fit: FitResult | None = None,
+    priors: Mapping[str, Any] | None = None,
+    likelihood: str | None = None,
+    nu: float = 4.0,
+    walkers: int | None = None,
+    steps: int = 3000,
+    burn: int | None = None,
+    thin: int = 1,
+    seed: int = 0,
+    progress: bool = True,
+    theta_max: float | None = None,
+    retro_hole: float | None = None,
+    options: Mapping[str, Any] | None = None,
+) -> Posterior:
+    """Sample the posterior of ``model`` given ``measurements`` with emcee.
+
+    ``priors`` maps parameter names to :class:`Prior` or text (``"log_uniform(1e-3, 2)"``,
+    ``"gaussian(0.04, 0.01)"``, ``"fixed(0.04)"``); others take :func:`default_prior`.
+    ``likelihood`` is ``gaussian`` (default with stderr), ``lognormal`` (default
+    without), or ``student_t`` (with ``nu``).  Without stderr the noise scale
+    ``ln_sigma`` is sampled too.  ``burn`` defaults to a third of ``steps``.
+    """
+    from ..models import get
+
+    if isinstance(model, str):
+        model = get(model, channels=measurements.channels, **dict(options or {}))
+    nuisance = measurements.stderr is None
+    likelihood = likelihood or ("gaussian" if not nuisance else "lognormal")
+    if likelihood not in LIKELIHOODS:
+        raise ValueError(f"unknown likelihood {likelihood!r}; likelihoods: {', '.join(LIKELIHOODS)}")
+    steps, thin = int(steps), int(thin)
+    default_burn = burn is None
+    burn = steps // 3 if default_burn else int(burn)
+    if steps < 2 or not 0 <= burn < steps or thin < 1:
+        raise ValueError(f"need steps ≥ 2, 0 ≤ burn < steps and thin ≥ 1 (got steps={steps}, burn={burn}, thin={thin})")
+    bounds = {p.name: (p.lower, p.upper) for p in model.param_specs}
+    chosen, fixed = _resolve_priors(model, None, bounds, dict(priors or {}))
+
+    loss = {
+        "gaussian": "chi2" if not nuisance else "absolute",
+        "lognormal": "log",
+        "student_t": "chi2" if not nuisance else "absolute",
+    }[likelihood]
+    if fit is None:
+        fit = run_fit(
+            measurements, model, fix=fixed, loss=loss, theta_max=theta_max, retro_hole=retro_hole, throw=False
+        )
+    elif fit.model != model:
+        raise ValueError(f"the fit is of {fit.model.name}, not {model.name}")
+    weights_free = model.is_mixture and not any(f"w_{k}" in fixed for k in range(len(model.lobes)))
+    free = tuple((name, "identity", *prior.support(*bounds[name])) for name, prior in chosen.items())
+    layout = Layout(model, free, tuple(sorted(fixed.items())), weights_free, loss == "log", natural=True)
+    target = Target(
+        layout,
+        tuple((name, chosen[name], *bounds[name]) for name in chosen),
+        likelihood,
+        nuisance,
+        float(nu),
+        loss == "log",
+    )
+    mask = sample_mask(measurements, theta_max, retro_hole)
+    data, args = likelihood_arguments(measurements, likelihood, nuisance, mask)
+    names = target.names
+    dimension = len(names)
+    walkers = int(walkers or max(32, 2 * dimension + 2))
+    if walkers < 2 * dimension:
+        raise ValueError(f"emcee needs at least {2 * dimension} walkers for {dimension} parameters (got {walkers})")
+
+    # the threshold was measured on a CPU (see CONSTANT_DATA_FROM)
+    constant_data = jax.default_backend() == "cpu" and data.n_values * steps >= _logprob.CONSTANT_DATA_FROM
+    log_prob = _logprob.walker_log_probability(target, args, constant_data=constant_data)
+    rng = np.random.default_rng(seed)
+    centre = np.array(
+        [fit.values[n] for n in names[: layout.n_free]]
+        + ([math.log(max(math.sqrt(fit.statistics["reduced_chi2"]), 1e-12))] if nuisance else [])
+    )
+    spread = np.array(
+        [(fit.stderr.get(n) or 1e-3 * max(abs(fit.values[n]), 1e-3)) for n in names[: layout.n_free]]
+        + ([0.01] if nuisance else [])
+    )
+    start = centre + 0.1 * spread * rng.standard_normal((walkers, dimension))
+    for _ in range(200):  # every walker inside the prior support
+        bad = ~np.isfinite(in_halves(log_prob, start))
+        if not bad.any():
+            break
+        start[bad] = (
+            centre
+            + np.abs(0.1 * spread * rng.standard_normal((int(bad.sum()), dimension)))
+            * np.sign(rng.standard_normal((int(bad.sum()), dimension)))
+            * 0.5**_
+        )
+    else:
+        raise ValueError("could not place the walkers inside the prior support around the LM optimum")
+
+    import emcee  # here, not at the top: it pulls in scipy.stats, which `brdffit fit` does not need
+
+    sampler = emcee.EnsembleSampler(walkers, dimension, log_prob, vectorize=True)
+    sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
+    pairs_per_call = data.n_values * -(-walkers // 2)  # emcee evaluates half the walkers at a time
+    with devices.one_core(pairs_per_call <= devices.ONE_CORE_UP_TO):  # short calls one after another
+        sampler.run_mcmc(start, steps, progress=progress)
+    chain = sampler.get_chain()
+    diagnostics = chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
+    derived = (f"w_{len(model.lobes) - 1}",) if weights_free else ()
+    prior_text = {name: str(prior) for name, prior in chosen.items()}
+    if nuisance:
+        prior_text["ln_sigma"] = "uniform(-20, 5)"
+    if weights_free:
+        prior_text["weights"] = "flat Dirichlet"
+    return Posterior(
+        model,
+        names,
+        chain,
+        sampler.get_log_prob(),
+        burn,
+        thin,
+        likelihood,
+        prior_text,
+        fixed,
+        fit,
+        diagnostics,
+        derived,
+        measurements.source,
+        seed,
+        dict(options or {}),
+    )

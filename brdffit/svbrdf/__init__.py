@@ -1,0 +1,38 @@
+"""Spatially varying BRDFs (SVBRDFs): image stacks in, per-texel parameter maps out, quick-look renders.
+
+The stage after batched fitting for a flat sample photographed under several
+lights.  Modules:
+
+* ``_stack.py``: the stack's TOML description, per-texel geometry, images as :class:`~brdffit.Problems`;
+* ``_maps.py``: parameter maps (multi-channel EXR, PNG previews, ``maps.json``);
+* ``_render.py``: a fitted BRDF on a sphere, or a parameter map, under a directional light.
+"""
+
+from ._maps import MAPS_FILE, MAPS_JSON, read_exr, read_maps, result_planes, write_exr, write_maps, write_previews
+from ._render import light_direction, load_fit, render_maps, render_sphere, tone_map, write_render
+from ._stack import Emitter, Stack, load_stack, read_image, read_stack, stack_geometry, stack_problems, texel_positions
+
+__all__ = [
+    "MAPS_FILE",
+    "MAPS_JSON",
+    "read_exr",
+    "read_maps",
+    "result_planes",
+    "write_exr",
+    "write_maps",
+    "write_previews",
+    "light_direction",
+    "load_fit",
+    "render_maps",
+    "render_sphere",
+    "tone_map",
+    "write_render",
+    "Emitter",
+    "Stack",
+    "load_stack",
+    "read_image",
+    "read_stack",
+    "stack_geometry",
+    "stack_problems",
+    "texel_positions",
+]
