@@ -2,10 +2,10 @@
 
 The public API is flat: ``brdffit.read_csv``, ``brdffit.fit``,
 ``brdffit.posterior``, ``brdffit.models.get`` …  The pipeline's stages are
-packages of small private modules (file → :class:`Measurements` →
-:mod:`brdffit.models` → :mod:`brdffit.fitting` → :mod:`brdffit.sampling` /
-:mod:`brdffit.batch` → :mod:`brdffit.svbrdf`, :mod:`brdffit.export`,
-:mod:`brdffit.report`).  Computations run in float64 inside
+packages of small private modules (file → ``Measurements`` →
+``brdffit.models`` → ``brdffit.fitting`` → ``brdffit.sampling`` /
+``brdffit.batch`` → ``brdffit.svbrdf``, ``brdffit.export``,
+``brdffit.report``).  Computations run in float64 inside
 ``jax.enable_x64`` without changing the caller's global JAX configuration
 (see ``brdffit/_numerics.py``).
 """

@@ -1,13 +1,13 @@
 """The two caches that make a repeated CLI run skip work: JAX's compilation cache and stored exports.
 
-* **Compilation cache** (:func:`enable_compilation_cache`): JAX's persistent
+* **Compilation cache** (``enable_compilation_cache``): JAX's persistent
   cache of compiled XLA programs, in ``$BRDFFIT_CACHE_DIR`` or
   ``~/.cache/brdffit/jax`` (``BRDFFIT_CACHE_DIR=off`` disables it).  Only the
   CLI turns it on: a library must not change its caller's JAX settings.
-* **Exported solvers** (:func:`call`): the compilation cache skips XLA
+* **Exported solvers** (``call``): the compilation cache skips XLA
   compilation, but every new process still traces the solver (optimistix's
   LM, vmapped), which is most of a warm ``brdffit fit``.  With a folder set
-  (the CLI sets it next to the compilation cache), :func:`call` looks up a
+  (the CLI sets it next to the compilation cache), ``call`` looks up a
   serialized ``jax.export`` module for the function, the input shapes and
   dtypes, and the source of brdffit's modules; on a miss it exports and
   stores it.  Any failure falls back to the plain jitted call.  The key
@@ -46,7 +46,7 @@ def use_compilation_cache(directory) -> None:
 
 
 def enable_compilation_cache() -> None:
-    """Turn on both caches in :func:`cache_directory` (the CLI only); a read-only home runs without them."""
+    """Turn on both caches in ``cache_directory`` (the CLI only); a read-only home runs without them."""
     directory = cache_directory()
     if directory is None:
         return

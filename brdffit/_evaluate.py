@@ -33,7 +33,9 @@ def evaluate(model: Model | str, params: Mapping[str, float], theta_i, phi_i, th
     ``params`` may leave out parameters: their registry defaults are used.
     Returns shape ``broadcast(angles)`` for mono models, ``(..., 3)`` for RGB.
 
-    >>> evaluate("beckmann", {"sigma": 0.3, "kd": 0.0, "ks": 1.0}, 30, 0, 30, 180)  # doctest: +SKIP
+    ```python
+    evaluate("beckmann", {"sigma": 0.3, "kd": 0.0, "ks": 1.0}, 30, 0, 30, 180)
+    ```
     """
     model, values = _resolve(model, params)
     wi, wo = directions_from_degrees(*np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o))
@@ -52,7 +54,7 @@ def brdf_to_brdf_cos(brdf, theta):
 
 
 def brdf_cos_to_brdf(brdf_cos, theta):
-    """Inverse of :func:`brdf_to_brdf_cos`; θ must be below 90°."""
+    """Inverse of ``brdf_to_brdf_cos``; θ must be below 90°."""
     cos = _cos_degrees(theta, np.ndim(brdf_cos))
     if np.any(cos <= HORIZON):
         raise ValueError("cannot divide by cos θ at or beyond 90°")

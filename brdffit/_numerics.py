@@ -5,7 +5,7 @@ sharp lobes lose digits in float32), but setting ``jax_enable_x64`` on import
 would silently change the dtype of every other JAX computation in the user's
 process.  Instead every public entry point that computes runs inside
 ``jax.enable_x64(True)``, a context manager that is local to the call (and to
-the thread).  The pure model functions in :mod:`brdffit.models` follow the
+the thread).  The pure model functions in ``brdffit.models`` follow the
 caller's setting, so they can also be used inside a user's own float32 code.
 """
 

@@ -11,7 +11,7 @@ lobe*:
 the relative L1 distance between the two lobes, with w = N·h over half
 vectors for two normal distributions D (both integrate to 1, so E is the
 fraction of microfacet area placed differently, between 0 and 2), and w =
-cos θo over outgoing directions for two BRDF lobes.  :func:`measure_error`
+cos θo over outgoing directions for two BRDF lobes.  ``measure_error``
 computes it by graded Gauss–Legendre quadrature; ``tests/unit/test_conventions.py``
 recomputes it independently and checks the stated numbers.
 
@@ -47,7 +47,7 @@ Ward 1992 and Walter 2005, "Notes on the Ward BRDF".
 
 Where no exact mapping exists (Phong, Gaussian, Ward, Heidrich–Seidel,
 Cook–Torrance's Fresnel and V-cavity masking, anything to glTF), the
-exporters in :mod:`brdffit.export` refit the renderer's own model over the
+exporters in ``brdffit.export`` refit the renderer's own model over the
 hemisphere and report the residual; these formulas only give them a start.
 """
 
@@ -115,7 +115,7 @@ def beckmann_sigma_to_alpha(sigma):
 
 
 def beckmann_alpha_to_sigma(alpha):
-    """Inverse of :func:`beckmann_sigma_to_alpha`: σ = α."""
+    """Inverse of ``beckmann_sigma_to_alpha``: σ = α."""
     return _positive("alpha", alpha).copy()
 
 
@@ -130,7 +130,7 @@ def slope_deviation_to_beckmann_sigma(s):
 
 
 def beckmann_sigma_to_slope_deviation(sigma):
-    """Inverse of :func:`slope_deviation_to_beckmann_sigma`: s = σ / √2."""
+    """Inverse of ``slope_deviation_to_beckmann_sigma``: s = σ / √2."""
     return _positive("sigma", sigma) / math.sqrt(2.0)
 
 
@@ -145,7 +145,7 @@ def ggx_alpha_to_roughness(alpha):
 
 
 def roughness_to_ggx_alpha(roughness):
-    """GGX α = r² from a perceptual roughness r (exact; the inverse of :func:`ggx_alpha_to_roughness`)."""
+    """GGX α = r² from a perceptual roughness r (exact; the inverse of ``ggx_alpha_to_roughness``)."""
     return _positive("roughness", roughness, strict=False) ** 2
 
 
@@ -163,7 +163,7 @@ def gltf_anisotropy_to_alphas(roughness, strength):
 
 
 def alphas_to_gltf_anisotropy(alpha_t, alpha_b):
-    """(roughness, anisotropyStrength) with :func:`gltf_anisotropy_to_alphas` (r, s) = (αt, αb).
+    """(roughness, anisotropyStrength) with ``gltf_anisotropy_to_alphas`` (r, s) = (αt, αb).
 
     r = √αb, strength = √((αt − αb)/(1 − αb)).  Exact for αb ≤ αt ≤ 1; the
     extension cannot make the tangent direction smoother than the bitangent
@@ -194,7 +194,7 @@ def materialx_roughness_anisotropy(roughness, anisotropy):
 
 
 def materialx_alphas_to_roughness_anisotropy(alpha_x, alpha_y):
-    """Inverse of :func:`materialx_roughness_anisotropy`: r = (αx αy)^¼, a = 1 − αy/αx.
+    """Inverse of ``materialx_roughness_anisotropy``: r = (αx αy)^¼, a = 1 − αy/αx.
 
     Exact for αy ≤ αx ≤ 1 and a ≤ 0.98 (αx/αy ≤ 50).
     """
@@ -221,7 +221,7 @@ def blinn_phong_exponent_to_beckmann_sigma(n):
 
 
 def beckmann_sigma_to_blinn_phong_exponent(sigma):
-    """n = 2/σ² − 2 (the inverse of :func:`blinn_phong_exponent_to_beckmann_sigma`); needs σ ≤ 1 for n ≥ 0."""
+    """n = 2/σ² − 2 (the inverse of ``blinn_phong_exponent_to_beckmann_sigma``); needs σ ≤ 1 for n ≥ 0."""
     sigma = _positive("sigma", sigma)
     if np.any(sigma > 1.0):
         raise ValueError("σ > 1 has no Blinn–Phong exponent (n = 2/σ² − 2 < 0)")
@@ -234,7 +234,7 @@ def gaussian_m_to_beckmann_sigma(m):
 
 
 def beckmann_sigma_to_gaussian_m(sigma):
-    """m = σ (the inverse of :func:`gaussian_m_to_beckmann_sigma`)."""
+    """m = σ (the inverse of ``gaussian_m_to_beckmann_sigma``)."""
     return _positive("sigma", sigma).copy()
 
 
@@ -249,7 +249,7 @@ def ward_alpha_to_beckmann_sigma(alpha):
 
 
 def beckmann_sigma_to_ward_alpha(sigma):
-    """α = σ (the inverse of :func:`ward_alpha_to_beckmann_sigma`)."""
+    """α = σ (the inverse of ``ward_alpha_to_beckmann_sigma``)."""
     return _positive("sigma", sigma).copy()
 
 
@@ -262,7 +262,7 @@ def phong_exponent_to_blinn_phong_exponent(n):
 
 
 def blinn_phong_exponent_to_phong_exponent(n):
-    """n ≈ n′/4 (the inverse of :func:`phong_exponent_to_blinn_phong_exponent`)."""
+    """n ≈ n′/4 (the inverse of ``phong_exponent_to_blinn_phong_exponent``)."""
     return _positive("n", n, strict=False) / 4.0
 
 

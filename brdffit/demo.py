@@ -5,7 +5,7 @@ Beckmann lobes) is measured on a full-hemisphere design with 2 % relative
 noise; every registered model and two two-lobe mixtures are fitted and
 ranked; the best model's posterior is sampled; a report folder gets the
 data, the JSON results, PNG plots and the posterior report (``posterior/``).
-(The application layer may use :mod:`data_synth`; the library never does.)
+(The application layer may use ``data_synth``; the library never does.)
 """
 
 from __future__ import annotations

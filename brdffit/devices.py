@@ -1,9 +1,9 @@
 """Which devices brdffit's batched work runs on: every device JAX sees.
 
 On a GPU machine that is the GPUs.  On a CPU, JAX shows one device that runs
-a computation on one core; :func:`use_cpu_cores` splits the CPU into one JAX
+a computation on one core; ``use_cpu_cores`` splits the CPU into one JAX
 device per core (JAX's ``jax_num_cpu_devices``), so that work sharded over
-devices — :func:`brdffit.fit_batch` over problems, :func:`brdffit.posterior`
+devices — ``brdffit.fit_batch`` over problems, ``brdffit.posterior``
 over walkers — runs on every core.  It has to happen before JAX runs its
 first operation; the ``brdffit`` command line does it at start-up
 (``BRDFFIT_CPU_DEVICES=1`` turns it off), a script calls it first thing.
@@ -85,7 +85,7 @@ def one_core(enabled: bool = True):
     on a dispatch thread; waking those threads costs more than the split
     saves, and they compete with the caller's own Python.  The same chain
     comes out either way.  The gain shrinks as calls grow and turns into a
-    loss for large ones, so :func:`brdffit.posterior` pins only calls of up
+    loss for large ones, so ``brdffit.posterior`` pins only calls of up
     to ``ONE_CORE_UP_TO`` (walker, value) pairs; ``BRDFFIT_ONE_CORE=0`` turns
     it off.  ``benchmarks/bench_posterior.py`` measures it (the performance
     page; the threshold's measurements are in ``CHANGELOG.md``, 0.1.0).

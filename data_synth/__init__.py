@@ -1,7 +1,7 @@
 """data_synth: a synthetic gonioreflectometer built on brdffit's models.
 
 Designs (where the source and detector go), noise models, and truth-recording
-CSV output.  It is built on :mod:`brdffit`'s models and measurement type.  Of
+CSV output.  It is built on ``brdffit``'s models and measurement type.  Of
 brdffit, only the top of the pipeline imports it: ``brdffit demo`` and the
 ``synth`` and ``synth-images`` commands (``brdffit/demo.py`` and
 ``brdffit/cli/``); the library's fitting, sampling and export never do (the

@@ -1,6 +1,6 @@
 """Acquisition designs: where a gonioreflectometer puts its source and detector.
 
-Every design returns a :class:`Design`: angle arrays in degrees (θ from N,
+Every design returns a ``Design``: angle arrays in degrees (θ from N,
 φ from X towards Y) plus a description that is written into the CSV header.
 """
 
@@ -17,6 +17,8 @@ from brdffit.geometry import separation_degrees
 
 @dataclass(frozen=True, eq=False)
 class Design:
+    """Sample directions in degrees (θ from N, φ from X towards Y) and the description written to the CSV."""
+
     theta_i: np.ndarray
     phi_i: np.ndarray
     theta_o: np.ndarray

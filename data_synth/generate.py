@@ -28,8 +28,8 @@ def synthesize(
     """Measurements of ``model`` with ``params`` over ``design`` with ``noise``.
 
     Deterministic: the same arguments give the same samples (and, written
-    with :func:`brdffit.write_csv`, the same bytes).  The truth, design, noise
-    and seed are recorded in ``metadata`` so :func:`truth` can read them back.
+    with ``brdffit.write_csv``, the same bytes).  The truth, design, noise
+    and seed are recorded in ``metadata`` so ``truth`` can read them back.
     Parameters left out take the registry defaults.
     """
     if isinstance(model, str):

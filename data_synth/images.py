@@ -1,6 +1,6 @@
 """Synthetic image stacks: a flat sample with known parameter maps, photographed under several lights.
 
-The geometry and the pixel convention are brdffit's (:mod:`brdffit.svbrdf`):
+The geometry and the pixel convention are brdffit's (``brdffit.svbrdf``):
 a pixel is L = f_r(ωi, ωo) · E · cos θi.  The truth maps are written beside
 the images (``truth.exr``, named channels), so a fit of the stack can be
 checked texel by texel.

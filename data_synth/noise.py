@@ -25,6 +25,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Noise:
+    """The noise terms, each 0 by default (see the module docstring for the order and the stderr)."""
+
     gaussian: float = 0.0
     relative: float = 0.0
     shot: float = 0.0  # gain in counts per unit BRDF; 0 disables

@@ -1,7 +1,7 @@
 """Batched fits: one model, many independent problems (materials, texels), solved together.
 
 ``fit_batch(problems, model)`` runs the same Levenberg–Marquardt solver and
-the same residuals as :func:`brdffit.fit`, but over a padded batch:
+the same residuals as ``brdffit.fit``, but over a padded batch:
 
 1. **Starts**, vectorised: every problem is scored on a roughness grid
    (kd, ks by two-variable non-negative least squares at each grid point),
@@ -13,23 +13,23 @@ the same residuals as :func:`brdffit.fit`, but over a padded batch:
 3. **Stragglers**: problems that did not converge are solved again, from
    their second-best start and with ``retry_steps`` steps, and problems whose
    coordinate ran off to a bound (kd → 0 for a metal) are re-solved with
-   that parameter held at the bound, as :func:`brdffit.fit` does.  Their
-   count is reported in :attr:`BatchResult.statistics`.
+   that parameter held at the bound, as ``brdffit.fit`` does.  Their
+   count is reported in ``BatchResult.statistics``.
 4. **Blocks**: batches are streamed through in blocks of ``block_size``
    problems (one compiled shape, a progress bar), so memory is bounded.
 
 Batches run on every device JAX sees: each block's chunks are split over
 the local devices with ``jax.shard_map``, one program per device (one
-device: no change; on a CPU, :func:`brdffit.use_cpu_cores` makes one device
+device: no change; on a CPU, ``brdffit.use_cpu_cores`` makes one device
 per core).
 Multi-host runs are JAX's own: call ``jax.distributed.initialize()`` in
 every process first; each chunk is then sharded over the global mesh with a
-:class:`jax.sharding.NamedSharding` (see the documentation page on batches).
+``jax.sharding.NamedSharding`` (see the documentation page on batches).
 
 Modules: ``_problems.py`` (padded problems), ``_starts.py`` (grid starts),
 ``_solve.py`` (chunks, blocks, straggler passes), ``_sharding.py`` (devices),
-``_fit.py`` (:func:`fit_batch`, statuses and standard errors), ``_result.py``
-(:class:`BatchResult`, :class:`BatchStatus`).
+``_fit.py`` (``fit_batch``, statuses and standard errors), ``_result.py``
+(``BatchResult``, ``BatchStatus``).
 """
 
 from ._fit import fit_batch

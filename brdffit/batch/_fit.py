@@ -53,11 +53,11 @@ def fit_batch(
     progress: bool = False,
     options: Mapping[str, Any] | None = None,
 ) -> BatchResult:
-    """Fit ``model`` to every problem of a batch; return a :class:`BatchResult` of arrays.
+    """Fit ``model`` to every problem of a batch; return a ``BatchResult`` of arrays.
 
-    ``problems`` is a :class:`Problems` (see :func:`problems_from_arrays`) or
-    a list of :class:`Measurements` (padded here; then ``loss`` picks the
-    residual form as in :func:`brdffit.fit`).  ``starts`` (B, P) overrides the
+    ``problems`` is a ``Problems`` (see ``problems_from_arrays``) or
+    a list of ``Measurements`` (padded here; then ``loss`` picks the
+    residual form as in ``brdffit.fit``).  ``starts`` (B, P) overrides the
     grid starts (values in ``model.param_names`` order); ``grid`` starts span
     the Beckmann-equivalent ``roughness`` range (widen it for mirror-like
     materials, e.g. (0.002, 1) for MERL's acrylics).  ``max_steps`` caps
@@ -191,7 +191,7 @@ def _hold_bounds(
     """Re-solve non-converged problems whose coordinate ran off to a bound with it held there (in place).
 
     Every pattern of held parameters goes through the same compiled solver
-    (:func:`_held`); ``held_mask`` (B, n_free) records what each AT_BOUND problem holds.
+    (``_held``); ``held_mask`` (B, n_free) records what each AT_BOUND problem holds.
     """
     stuck = np.flatnonzero((status == NOT_CONVERGED) & has_data & np.any(sides != 0, axis=1))
     if not stuck.size:
@@ -232,7 +232,7 @@ def _batched_params(layout: Layout, u):
 def _standard_errors(layout, model, values, problems, cost, status, held_mask, sides, gram):
     """(B, P) standard errors from JᵀJ in natural coordinates, scaled by χ²/dof unless the loss is chi2.
 
-    ``gram`` (B, P, P) is JᵀJ from the solver (:func:`_final_normal_matrix`);
+    ``gram`` (B, P, P) is JᵀJ from the solver (``_final_normal_matrix``);
     where it is NaN, J is evaluated again at ``values``.
 
     A parameter held at its bound (``held_mask``) has no standard error; the

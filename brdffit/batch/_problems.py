@@ -110,7 +110,7 @@ def problems_from_measurements(
     theta_max: float | None = None,
     retro_hole: float | None = None,
 ) -> Problems:
-    """Pad several :class:`Measurements` (any sample counts, same channels) into one batch."""
+    """Pad several ``Measurements`` (any sample counts, same channels) into one batch."""
     measurements = list(measurements)
     if not measurements:
         raise ValueError("no measurements to fit")

@@ -1,4 +1,4 @@
-"""The result of a batched fit: :class:`BatchResult` and the per-problem :class:`BatchStatus`."""
+"""The result of a batched fit: ``BatchResult`` and the per-problem ``BatchStatus``."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from ..models import Model
 
 
 class BatchStatus(enum.IntEnum):
-    """How one problem of a batch ended; :attr:`BatchResult.status` holds these as integers.
+    """How one problem of a batch ended; ``BatchResult.status`` holds these as integers.
 
     ``BatchStatus(code).message`` says it in words.
     """
@@ -51,7 +51,7 @@ class BatchResult:
     """Arrays over the batch: ``values`` and ``stderr`` (B, P) in ``names`` order, ``status`` (B,).
 
     ``stderr`` is NaN where a parameter is fixed, at a bound or not
-    determined.  ``status`` holds :class:`BatchStatus` codes.
+    determined.  ``status`` holds ``BatchStatus`` codes.
     """
 
     model: Model
@@ -71,16 +71,20 @@ class BatchResult:
 
     @property
     def converged(self) -> np.ndarray:
+        """(B,) bool: converged, on retry or with a parameter held at its bound."""
         return np.isin(self.status, (CONVERGED, RETRIED, AT_BOUND))
 
     @property
     def reduced_chi2(self) -> np.ndarray:
+        """(B,) χ² over the degrees of freedom of each problem."""
         return self.chi2 / np.maximum(self.dof, 1)
 
     def __getitem__(self, name: str) -> np.ndarray:
+        """(B,) values of parameter ``name``."""
         return self.values[:, self.names.index(name)]
 
     def error(self, name: str) -> np.ndarray:
+        """(B,) standard errors of parameter ``name`` (NaN where fixed, at a bound or undetermined)."""
         return self.stderr[:, self.names.index(name)]
 
     def params(self, index: int) -> dict[str, float]:
@@ -88,9 +92,11 @@ class BatchResult:
         return {name: float(v) for name, v in zip(self.names, self.values[index])}
 
     def status_counts(self) -> dict[str, int]:
+        """How many problems ended with each ``BatchStatus``, by its label."""
         return {name: int(np.sum(self.status == code)) for code, name in enumerate(STATUS)}
 
     def summary(self) -> str:
+        """A text report: counts by status, the time, and the median and spread of every parameter."""
         s = self.statistics
         lines = [
             f"[[Batch fit]] {self.model.name}, loss '{self.loss}': {len(self)} problems of "

@@ -16,7 +16,7 @@ def _spmd(function, n_shared: int, n_batched: int, mesh):
     device, and each device's ``while_loop`` runs at its own pace (a
     sharded ``jit`` of the vmapped loop would instead all-reduce "is any
     problem still running" at every LM step).  LM's linear solves are
-    :class:`brdffit.fitting.NormalCholesky`, which runs inside ``shard_map``.
+    ``brdffit.fitting.NormalCholesky``, which runs inside ``shard_map``.
     """
     spec = jax.sharding.PartitionSpec
     return jax.jit(
@@ -34,7 +34,7 @@ def over_devices(function, *batched, shared=()):
     """``function(*shared, *batched)`` with the leading axis of ``batched`` split over the devices; numpy outputs.
 
     ``shared`` goes to every device whole.  On one device this is a plain
-    call.  On several (this process's devices), :func:`_spmd`; rows that do not divide evenly are
+    call.  On several (this process's devices), ``_spmd``; rows that do not divide evenly are
     padded with copies of the last row.  ``function`` should be one
     object per setting (``lru_cache``), or every call compiles again.
     """

@@ -61,9 +61,9 @@ def _held_residual_function(layout: Layout):
 def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
     """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
 
-    ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see :func:`_held`).
+    ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see ``_held``).
     Returns the solutions, result indices, step counts, costs and JᵀJ in
-    natural coordinates at the solutions (:func:`_final_normal_matrix`).
+    natural coordinates at the solutions (``_final_normal_matrix``).
     """
     residuals = _held_residual_function(layout)
     solver = levenberg_marquardt(rtol, atol)
@@ -89,8 +89,8 @@ def _final_normal_matrix(layout: Layout, solution):
     solution; each natural coordinate q_k is a function of u_k alone, so
     ∂r/∂q = ∂r/∂u · diag(1 / (dq_k/du_k)).  Where that is not finite (a
     coordinate saturated at a bound), and for mixtures (whose weights mix
-    coordinates), it is NaN: :func:`_standard_errors` then evaluates J
-    afresh (:func:`_batched_normal_matrix`).
+    coordinates), it is NaN: ``_standard_errors`` then evaluates J
+    afresh (``_batched_normal_matrix``).
     """
     size = len(layout.free) + (layout.n_lobes - 1 if layout.weights_free else 0)
     if layout.weights_free:
@@ -102,7 +102,7 @@ def _final_normal_matrix(layout: Layout, solution):
 
 
 def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
-    """:func:`_solve_chunks` with the chunks dealt over every device (:func:`over_devices`); numpy outputs."""
+    """``_solve_chunks`` with the chunks dealt over every device (``over_devices``); numpy outputs."""
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
         mesh = devices.mesh("problem")
         sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
@@ -120,7 +120,7 @@ def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: f
 
 @lru_cache(maxsize=256)
 def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int):
-    """:func:`_solve_chunks` of (u0, args), one object per setting (so that :func:`_spmd` caches it)."""
+    """``_solve_chunks`` of (u0, args), one object per setting (so that ``_spmd`` caches it)."""
     return lambda u0, args: _solve_chunks(layout, u0, args, rtol, atol, max_steps)
 
 
@@ -161,7 +161,7 @@ def _run(
 ):
     """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
 
-    ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see :func:`_held`).
+    ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see ``_held``).
     With several devices, each block holds a multiple of the device count of chunks.
     """
     n_devices = len(jax.devices())  # every block: a multiple of the device count of chunks

@@ -101,7 +101,7 @@ def grid_starts(model, layout: Layout, problems: Problems, fix, limits, count, r
 
 
 def unbounded_rows(layout: Layout, values: np.ndarray) -> np.ndarray:
-    """Vectorised :meth:`Layout.unbounded` over rows of ``values`` (model parameter order)."""
+    """Vectorised ``Layout.unbounded`` over rows of ``values`` (model parameter order)."""
     names = layout.model.param_names
     columns = []
     for name, kind, lower, upper in layout.free:

@@ -40,7 +40,7 @@ def key_values(items, what, convert=float) -> dict:
 
 
 def configure_cpu_devices() -> None:
-    """One JAX device per CPU core, so batches and walkers run on every core (:mod:`brdffit.devices`).
+    """One JAX device per CPU core, so batches and walkers run on every core (``brdffit.devices``).
 
     ``$BRDFFIT_CPU_DEVICES`` sets the count (``1``: JAX's single CPU device).
     """

@@ -1,12 +1,12 @@
 """Real materials: NBRDF networks of measured materials, MERL ``.binary`` files and published fits.
 
-* :mod:`brdffit.datasets.nbrdf`: 159 measured materials (100 MERL, 51 RGL-EPFL,
+* ``brdffit.datasets.nbrdf``: 159 measured materials (100 MERL, 51 RGL-EPFL,
   8 Nielsen) as neural BRDFs, evaluated in numpy: ``load("merl/blue-acrylic")``,
   ``names()``, and ``measure(...)``, a virtual gonioreflectometer.
-* ``brdffit.datasets.merl`` (:mod:`brdffit.io.merl`): the MERL ``.binary`` format, reader
+* ``brdffit.datasets.merl`` (``brdffit.io.merl``): the MERL ``.binary`` format, reader
   (``read_merl``), writer (``write_merl``), lookup, and conversion to
-  :class:`~brdffit.Measurements`.
-* :mod:`brdffit.datasets.published`: the tables of Ngan 2005, Löw 2012 and
+  ``brdffit.Measurements``.
+* ``brdffit.datasets.published``: the tables of Ngan 2005, Löw 2012 and
   Bagher 2012, parsed, converted to brdffit's parameters and evaluated as
   published.
 

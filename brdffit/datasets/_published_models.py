@@ -15,7 +15,7 @@ CONVERTIBLE = {
     "NganBlinnPhong": ("blinn_phong", "sharpness", "ngan"),
     "LowCookTorrance": ("cook_torrance", "roughness", None),  # E1 or E2: from the table's name
 }
-# models :func:`evaluate` computes: the convertible ones, and two that brdffit has no counterpart for
+# models ``evaluate`` computes: the convertible ones, and two that brdffit has no counterpart for
 EVALUABLE = (*CONVERTIBLE, "Bagher", "LowMicrofacetFit")
 
 
@@ -65,9 +65,9 @@ def evaluate(fit: PublishedFit, wi, wo, *, blinn_phong: str = "half") -> np.ndar
     """The published BRDF (..., 3) in 1/sr at unit-vector pairs, as bbm defines it (numpy).
 
     Lambertian albedo/π plus the lobe; 0 where N·ωi ≤ 0 or N·ωo ≤ 0.
-    Bagher (``bagher_sgd``) goes to :func:`sgd_brdf` and LowMicrofacetFit
-    (``low_lowmicrofacet_E2``) to :func:`abc_brdf`; every model in
-    :data:`EVALUABLE` is supported.  ``blinn_phong``: ``"half"`` (default, (N·H)^n, see the module docstring)
+    Bagher (``bagher_sgd``) goes to ``sgd_brdf`` and LowMicrofacetFit
+    (``low_lowmicrofacet_E2``) to ``abc_brdf``; every model in
+    ``EVALUABLE`` is supported.  ``blinn_phong``: ``"half"`` (default, (N·H)^n, see the module docstring)
     or ``"mirror"`` (bbm's literal Phong alias, (R·V)^n).
     """
     if fit.model == "Bagher":

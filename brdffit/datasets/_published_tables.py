@@ -159,7 +159,7 @@ def _table_path(name: str) -> Path:
 
 
 def read_table(name_or_path) -> list[PublishedFit]:
-    """Every fit of a ``.fit`` table: a shipped name (:data:`TABLES`, e.g. ``"ngan_ward"``) or a path."""
+    """Every fit of a ``.fit`` table: a shipped name (``TABLES``, e.g. ``"ngan_ward"``) or a path."""
     path = Path(name_or_path)
     if not path.suffix and str(name_or_path) in TABLES:
         path = _table_path(f"{name_or_path}.fit")
@@ -173,7 +173,7 @@ def read_table(name_or_path) -> list[PublishedFit]:
 
 
 def read_csv_table(name: str) -> list[dict[str, Any]]:
-    """A shipped CSV table (:data:`CSV_TABLES`) as dicts: ``name`` (and ``otherName``) text, the rest floats."""
+    """A shipped CSV table (``CSV_TABLES``) as dicts: ``name`` (and ``otherName``) text, the rest floats."""
     if name not in CSV_TABLES:
         raise ValueError(f"unknown CSV table {name!r}; shipped: {', '.join(CSV_TABLES)}")
     path = _table_path(f"{name}.csv")
@@ -188,4 +188,5 @@ def read_csv_table(name: str) -> list[dict[str, Any]]:
 
 
 def fits_by_material(table: str) -> dict[str, PublishedFit]:
+    """A shipped ``.fit`` table's records by MERL material name."""
     return {fit.material: fit for fit in read_table(table)}

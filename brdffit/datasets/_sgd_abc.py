@@ -11,7 +11,7 @@ from ._published_terms import cook_fresnel, pairs, rgb, v_cavity
 
 
 def sgd_ndf(cos_h, alpha, p, K) -> np.ndarray:
-    """Bagher's shifted gamma distribution (..., 3) in 1/sr, per channel (bbm ``include/ndf/sgd.h``)::
+    """Bagher's shifted gamma distribution (..., 3) in 1/sr, per channel (bbm ``include/ndf/sgd.h``):
 
         D(θh) = K · exp(−x) / (π x^p cos⁴θh),   x = α + tan²θh / α
 
@@ -24,7 +24,7 @@ def sgd_ndf(cos_h, alpha, p, K) -> np.ndarray:
 
 
 def sgd_g1(theta, Lambda, c, k, theta0) -> np.ndarray:
-    """Bagher's fitted one-direction shadowing (..., 3) at polar angle ``theta`` (radians)::
+    """Bagher's fitted one-direction shadowing (..., 3) at polar angle ``theta`` (radians):
 
         G1(θ) = 1 + Λ (1 − exp(c (θ − θ0)^k))   for θ > θ0,   1 otherwise,
 
@@ -40,7 +40,7 @@ def sgd_g1(theta, Lambda, c, k, theta0) -> np.ndarray:
 
 
 def sgd_fresnel(cos_d, f0, f1) -> np.ndarray:
-    """Bagher's modified Schlick Fresnel (..., 3) at c = ωi·H (bbm ``bagher.h``, dj_brdf ``fresnel::sgd``)::
+    """Bagher's modified Schlick Fresnel (..., 3) at c = ωi·H (bbm ``bagher.h``, dj_brdf ``fresnel::sgd``):
 
         F(c) = f0 − f1 c + (1 − c)⁵ (1 − f0)
 
@@ -54,16 +54,15 @@ def sgd_fresnel(cos_d, f0, f1) -> np.ndarray:
 def sgd_brdf(wi, wo, *, diffuse, specular, alpha, p, f0, f1, K, Lambda, c, k, theta0) -> np.ndarray:
     """Bagher, Soler & Holzschuch 2012's shifted-gamma BRDF (..., 3) in 1/sr; 0 below the horizon.
 
-    ::
 
         f = ρd/π + ρs · F(ωi·H) D(θh) G1(θi) G1(θo) / (π (N·ωi)(N·ωo))
 
-    with :func:`sgd_ndf`, :func:`sgd_g1`, :func:`sgd_fresnel`; every
+    with ``sgd_ndf``, ``sgd_g1``, ``sgd_fresnel``; every
     parameter is an RGB triple.  This is bbm's ``Aggregate(Lambertian,
     Bagher)`` (``include/bsdfmodel/bagher.h``: a microfacet model with the
     SGD, uncorrelated G1·G1, Bagher's Fresnel and normalisation π, scaled by
     ρs) and jdupuy/dj_brdf ``dj_brdf.h`` ``sgd::eval`` (identical but for
-    dj_brdf's clamp of G1, see :func:`sgd_g1`).
+    dj_brdf's clamp of G1, see ``sgd_g1``).
     """
     valid, ci, co, cos_h, cos_ih, cos_oh = pairs(wi, wo)
     shadow = sgd_g1(np.arccos(ci), Lambda, c, k, theta0) * sgd_g1(np.arccos(co), Lambda, c, k, theta0)
@@ -75,7 +74,6 @@ def sgd_brdf(wi, wo, *, diffuse, specular, alpha, p, f0, f1, K, Lambda, c, k, th
 def abc_brdf(wi, wo, *, diffuse, A, B, C, eta) -> np.ndarray:
     """Löw et al. 2012's microfacet model with the ABC distribution (..., 3) in 1/sr; 0 below the horizon.
 
-    ::
 
         f = kd/π + A (1 + B (1 − N·H))^(−C) · G_V · F_Cook(η, ωi·H) / (π (N·ωi)(N·ωo))
         G_V = min(1, 2 (N·H)(N·ωi)/(ωi·H), 2 (N·H)(N·ωo)/(ωo·H))
@@ -86,7 +84,7 @@ def abc_brdf(wi, wo, *, diffuse, A, B, C, eta) -> np.ndarray:
     ``LowMicrofacetFit`` = ``lowmicrofacet.h`` with ``microfacet_n::Cook``;
     ``include/ndf/low.h``, ``include/maskingshadowing/vgroove.h``,
     ``include/bbm/fresnel_cook.h``); jdupuy/dj_brdf ``dj_brdf.h``
-    ``abc::eval`` is the same formula (unpolarised Fresnel = :func:`cook_fresnel`).
+    ``abc::eval`` is the same formula (unpolarised Fresnel = ``cook_fresnel``).
     """
     valid, ci, co, cos_h, cos_ih, cos_oh = pairs(wi, wo)
     d = np.asarray(A, float) * ((1.0 + B * (1.0 - cos_h)) ** (-C))[..., None]
@@ -112,11 +110,11 @@ SGD_COLUMNS = {
 
 
 def sgd_parameters(source) -> dict[str, np.ndarray]:
-    """:func:`sgd_brdf`'s keyword arguments (RGB arrays) from a Bagher line or a ``sgd_merl_params`` row.
+    """``sgd_brdf``'s keyword arguments (RGB arrays) from a Bagher line or a ``sgd_merl_params`` row.
 
     ``.fit``: diffuse = Lambertian albedo, specular = albedo, f0, f1 =
     eta[0], eta[1], the rest by name; CSV: the ``_r, _g, _b`` columns of
-    :data:`SGD_COLUMNS` (``error_*`` is not a parameter).
+    ``SGD_COLUMNS`` (``error_*`` is not a parameter).
     """
     if isinstance(source, PublishedFit):
         if source.model != "Bagher":
@@ -135,7 +133,7 @@ def sgd_parameters(source) -> dict[str, np.ndarray]:
 
 
 def abc_parameters(source) -> dict[str, Any]:
-    """:func:`abc_brdf`'s keyword arguments from a LowMicrofacetFit line or an ``abc_merl_params`` row."""
+    """``abc_brdf``'s keyword arguments from a LowMicrofacetFit line or an ``abc_merl_params`` row."""
     if isinstance(source, PublishedFit):
         if source.model != "LowMicrofacetFit":
             raise ValueError(f"{source.table}:{source.line}: {source.model} is not Löw's ABC model")
@@ -164,9 +162,9 @@ def csv_rows_by_material(table: str) -> dict[str, dict[str, Any]]:
 def evaluate_csv_row(table: str, row, wi, wo) -> np.ndarray:
     """The BRDF (..., 3) in 1/sr of one row of a shipped CSV table, as jdupuy/dj_brdf evaluates it.
 
-    ``table``: ``"sgd_merl_params"`` (:func:`sgd_brdf`) or
-    ``"abc_merl_params"`` (:func:`abc_brdf`); ``row``: a dict from
-    :func:`read_csv_table` or a material name.
+    ``table``: ``"sgd_merl_params"`` (``sgd_brdf``) or
+    ``"abc_merl_params"`` (``abc_brdf``); ``row``: a dict from
+    ``read_csv_table`` or a material name.
     """
     if table not in CSV_TABLES:
         raise ValueError(f"unknown CSV table {table!r}; shipped: {', '.join(CSV_TABLES)}")

@@ -1,12 +1,12 @@
 """brdffit's fits of the MERL materials' NBRDF stand-ins beside the fits published for the measured MERL data.
 
 What this compares, first: brdffit fits the NBRDF networks (neural stand-ins
-of the MERL materials, :mod:`brdffit.datasets.nbrdf`) sampled on a design,
+of the MERL materials, ``brdffit.datasets.nbrdf``) sampled on a design,
 while the published fits (Ngan 2005, Löw 2012) were made by their authors to
 the measured MERL data.  Both are then scored on the NBRDF samples, which
 favours brdffit: it was fitted to exactly those values.
 
-``benchmarks/compare_published.py`` is the command line over :func:`run`::
+``benchmarks/compare_published.py`` is the command line over ``run``:
 
     python benchmarks/compare_published.py [--out DIR] [--tables ngan|low|all|T1,T2] [--materials N]
                                            [--design merl|spherical] [--sizes A,B,C]
@@ -399,7 +399,7 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
 
 
 def published_context(name):
-    """{material: evaluator (wi, wo) -> (N, 3)} for a :data:`CONTEXT` model, as its source defines it."""
+    """{material: evaluator (wi, wo) -> (N, 3)} for a ``CONTEXT`` model, as its source defines it."""
     source = CONTEXT[name][0]
     if source in published.CSV_TABLES:
         return {
@@ -413,7 +413,7 @@ def published_context(name):
 
 
 def context_errors_for(problems, materials, wi, wo):
-    """{context model: (B,) error} under ``problems``' metric (:func:`metric`); NaN where not tabulated."""
+    """{context model: (B,) error} under ``problems``' metric (``metric``); NaN where not tabulated."""
     errors = {}
     for name in CONTEXT:
         models = published_context(name)

@@ -6,7 +6,7 @@ Importance Sampling" (repository asztr/Neural-BRDF, MIT; ``data/LICENSE.nbrdf``)
 8 of Nielsen et al. 2015, converted once from their Keras ``.h5`` files to
 ``data/nbrdf.npz`` by ``tools/regen_nbrdf.py``.
 
-Network, per material (float32 weights, evaluated here in float64)::
+Network, per material (float32 weights, evaluated here in float64):
 
     x = (hx, hy, hz, dx, dy, dz)
     f = exp( relu( relu(x W1 + b1) W2 + b2 ) W3 + b3 ) − 1      (linear RGB, 1/sr)
@@ -47,7 +47,7 @@ def _archive() -> dict[str, np.ndarray]:
 
 
 def names(collection: str | None = None) -> list[str]:
-    """Material names ``collection/name`` (all collections, or one of :data:`COLLECTIONS`)."""
+    """Material names ``collection/name`` (all collections, or one of ``COLLECTIONS``)."""
     if collection is not None and collection not in COLLECTIONS:
         raise ValueError(f"unknown collection {collection!r}; collections: {', '.join(COLLECTIONS)}")
     archive = _archive()
@@ -60,7 +60,7 @@ def names(collection: str | None = None) -> list[str]:
 
 @dataclass(frozen=True, eq=False)
 class NBRDF:
-    """One material's network; call :meth:`brdf` (unit vectors) or :meth:`evaluate` (degrees)."""
+    """One material's network; call ``brdf`` (unit vectors) or ``evaluate`` (degrees)."""
 
     name: str
     weights: Mapping[str, np.ndarray] = field(repr=False)
@@ -81,7 +81,7 @@ class NBRDF:
 
         The network's exp(y) − 1 dips below 0 at a few grazing directions
         (down to −0.2 for merl/pink-plastic, at < 0.01 % of MERL's cells); a
-        BRDF cannot, so the value is clipped at 0 (:meth:`network` is raw).
+        BRDF cannot, so the value is clipped at 0 (``network`` is raw).
         """
         wi, wo = np.broadcast_arrays(np.asarray(wi, np.float64), np.asarray(wo, np.float64))
         x, valid = network_input(wi, wo)
@@ -141,10 +141,10 @@ def measure(
     seed: int = 0,
     design: Mapping[str, Any] | None = None,
 ):
-    """A virtual gonioreflectometer over a real material: :class:`~brdffit.Measurements` (RGB).
+    """A virtual gonioreflectometer over a real material: ``brdffit.Measurements`` (RGB).
 
     Angles in degrees.  ``noise`` is anything with ``apply(values, rng) ->
-    (noisy, stderr)`` and ``describe()`` (e.g. :class:`data_synth.Noise`);
+    (noisy, stderr)`` and ``describe()`` (e.g. ``data_synth.Noise``);
     ``None`` or a noiseless one gives the network's values without stderr.
     The metadata records the material, its source, the design, the noise and
     the seed (the same arguments give the same values).
@@ -172,8 +172,8 @@ def measure(
 
 
 def synthesize_material(material: NBRDF | str, design, noise=None, seed: int = 0):
-    """:func:`measure` over a design object (``theta_i``, ``phi_i``, ``theta_o``, ``phi_o`` in degrees and a
-    ``description`` dict, e.g. :func:`data_synth.make_design`): ``brdffit synth --material``."""
+    """``measure`` over a design object (``theta_i``, ``phi_i``, ``theta_o``, ``phi_o`` in degrees and a
+    ``description`` dict, e.g. ``data_synth.make_design``): ``brdffit synth --material``."""
     return measure(
         material,
         design.theta_i,

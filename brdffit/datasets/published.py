@@ -10,14 +10,14 @@ Shipped in ``data/published_fits/`` (copied unchanged):
   These come from bsdfbenchmark/bbm ``fits/`` (``LICENSE.bbm``).
 * ``abc_merl_params.csv`` (Löw 2012 ABC) and ``sgd_merl_params.csv`` (Bagher
   2012, with per-channel fit error): tables from jdupuy/dj_brdf ``dj_brdf.h``
-  (public domain); :func:`read_csv_table`, :func:`csv_rows_by_material`,
-  :func:`evaluate_csv_row`.
+  (public domain); ``read_csv_table``, ``csv_rows_by_material``,
+  ``evaluate_csv_row``.
 
 Each ``.fit`` line is ``name = Aggregate(Lambertian(albedo = [r, g, b]),
-Model(param = value | [r, g, b] | [[…], […]], …))``; :func:`read_table`
-returns :class:`PublishedFit` records.  Each model is defined in bbm's
+Model(param = value | [r, g, b] | [[…], […]], …))``; ``read_table``
+returns ``PublishedFit`` records.  Each model is defined in bbm's
 ``include/bsdfmodel/`` headers; the ones brdffit can represent are
-converted by :func:`to_brdffit` (kd is the Lambertian albedo in both):
+converted by ``to_brdffit`` (kd is the Lambertian albedo in both):
 
 =================  ==========================================================  ====================================
 bbm model          bbm definition (× albedo)                                   brdffit
@@ -32,8 +32,8 @@ LowCookTorrance    D_B,unnormalised G_V F_Cook(η) / (π (N·L)(N·V)),         
                                                                                Schlick ≠ Cook's Fresnel)
 =================  ==========================================================  ====================================
 
-Two more models have no brdffit counterpart; :func:`evaluate` computes them
-as bbm defines them, and :func:`evaluate_csv_row` the two CSV tables as
+Two more models have no brdffit counterpart; ``evaluate`` computes them
+as bbm defines them, and ``evaluate_csv_row`` the two CSV tables as
 dj_brdf does (the same formulas; directions in the local frame, N = +z):
 
 =================  ==========================================================  ====================================
@@ -41,11 +41,11 @@ model              definition (1/sr; 0 below the horizon)                      t
 =================  ==========================================================  ====================================
 Bagher (SGD)       ρd/π + ρs F(ωi·H) D(θh) G1(θi) G1(θo) / (π (N·ωi)(N·ωo)),   ``bagher_sgd.fit`` (bbm ``bagher.h``,
                    D = K e^(−x) / (π x^p cos⁴θh), x = α + tan²θh/α;            ``ndf/sgd.h``), ``sgd_merl_params.csv``
-                   G1(θ) = 1 + Λ(1 − exp(c (θ − θ0)^k)) for θ > θ0, else 1;    (dj_brdf ``sgd``); :func:`sgd_brdf`
+                   G1(θ) = 1 + Λ(1 − exp(c (θ − θ0)^k)) for θ > θ0, else 1;    (dj_brdf ``sgd``); ``sgd_brdf``
                    F(c) = f0 − f1 c + (1 − c)⁵ (1 − f0)
 LowMicrofacetFit   kd/π + A (1 + B(1 − N·H))^(−C) G_V F_Cook(η, ωi·H)          ``low_lowmicrofacet_E2.fit`` (bbm
 (ABC)              / (π (N·ωi)(N·ωo)), G_V as in Cook–Torrance                 ``low.h``), ``abc_merl_params.csv``
-                                                                               (dj_brdf ``abc``); :func:`abc_brdf`
+                                                                               (dj_brdf ``abc``); ``abc_brdf``
 =================  ==========================================================  ====================================
 
 Parameters (every SGD one is RGB; the ``.fit`` name, then the CSV column):
@@ -77,10 +77,10 @@ the tabulated sharpness (e.g. 13,700 for blue-acrylic) only reproduces the
 measured highlight when read as a half-vector lobe: (R·V)^n is about
 (N·H)^{4n}, so the mirror reading is four times too narrow and its peak
 energy far too small (``tests/unit/test_datasets.py`` measures both against
-the NBRDF).  :func:`evaluate` uses the half-vector reading by default
+the NBRDF).  ``evaluate`` uses the half-vector reading by default
 (``blinn_phong="half"``); ``"mirror"`` gives bbm's literal one.
 
-:func:`evaluate` computes every supported published model exactly as bbm
+``evaluate`` computes every supported published model exactly as bbm
 defines it (including Cook's Fresnel for LowCookTorrance), so published
 errors are not affected by the conversion.
 """

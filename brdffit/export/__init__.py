@@ -2,24 +2,26 @@
 
 A fit is useful once a renderer reproduces it.  Each exporter writes the
 renderer's own parameters and says, in the file's metadata and in
-:meth:`ExportResult.summary`, which conversions it used (see
-:mod:`brdffit.conventions`), whether they are exact, and how far the
+``ExportResult.summary``, which conversions it used (see
+``brdffit.conventions``), whether they are exact, and how far the
 exported material is from the fitted BRDF — measured over the hemisphere
-(:mod:`brdffit.export.refit`), not assumed:
+(``brdffit.export.refit``), not assumed:
 
 * ``mitsuba``: ``diffuse`` + ``roughconductor`` (``material = none``) in
-  nested ``blendbsdf``\\ s whose weights and reflectances reproduce the sum
+  nested ``blendbsdf`` plugins whose weights and reflectances reproduce the sum
   kd/π + ks·S exactly; Beckmann, GGX and anisotropic GGX fits are copied,
-  others refitted (:mod:`brdffit.export.mitsuba`);
+  others refitted (``brdffit.export.mitsuba``);
 * ``gltf``: a metallic-roughness material, with KHR_materials_specular and
   KHR_materials_anisotropy where they help; exact for GGX fits through
-  KHR_materials_specular, refitted otherwise (:mod:`brdffit.export.gltf`);
-  SVBRDF parameter maps become a texture set (:mod:`brdffit.export.maps`);
+  KHR_materials_specular, refitted otherwise (``brdffit.export.gltf``);
+  SVBRDF parameter maps become a texture set (``brdffit.export.maps``);
 * ``materialx``: an ``add`` of ``oren_nayar_diffuse_bsdf`` and
-  ``generalized_schlick_bsdf`` nodes (:mod:`brdffit.export.materialx`).
+  ``generalized_schlick_bsdf`` nodes (``brdffit.export.materialx``).
 
->>> result = export("fit.json", "mitsuba", "material.xml")  # doctest: +SKIP
->>> print(result.summary())                                 # doctest: +SKIP
+```python
+result = export("fit.json", "mitsuba", "material.xml")
+print(result.summary())
+```
 
 The submodules are imported when used: ``import brdffit.export`` is cheap.
 """
@@ -39,7 +41,7 @@ __all__ = ["DISTRIBUTIONS", "EXTENSIONS", "SUFFIXES", "TARGETS", "export", "expo
 
 
 def load(fit: Any, model: str | None = None):
-    """A :class:`~brdffit.export.common.FittedMaterial` from a fit JSON path, its dict, or a FitResult."""
+    """A ``brdffit.export.common.FittedMaterial`` from a fit JSON path, its dict, or a FitResult."""
     from .common import FittedMaterial, from_dict, read_fit
 
     if isinstance(fit, FittedMaterial):
@@ -75,7 +77,7 @@ def check_output(to: str, out, overwrite: bool = False, inputs=()) -> Path:
 
 
 def plan(fit: Any, to: str, **options):
-    """The export of ``fit`` to ``to`` without writing: an :class:`~brdffit.export.common.ExportResult`.
+    """The export of ``fit`` to ``to`` without writing: an ``brdffit.export.common.ExportResult``.
 
     Options: ``distribution`` (mitsuba: ``auto``, ``beckmann``, ``ggx``),
     ``extensions`` (gltf: ``auto``, ``none``, ``specular``), ``collapse``
@@ -93,7 +95,7 @@ def plan(fit: Any, to: str, **options):
 
 
 def write(result, out, overwrite: bool = False, protect=()) -> Path:
-    """Write an :class:`~brdffit.export.common.ExportResult` to ``out`` (atomically)."""
+    """Write an ``brdffit.export.common.ExportResult`` to ``out`` (atomically)."""
     if result.target == "mitsuba":
         from .mitsuba import write as target_write
     elif result.target == "gltf":

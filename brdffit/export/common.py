@@ -64,7 +64,7 @@ def _number(value, where: str) -> float:
 
 
 def from_dict(data: Mapping[str, Any], where: str = "fit", model: str | None = None) -> FittedMaterial:
-    """A :class:`FittedMaterial` from a fit JSON object (one fit, or a comparison: its best or ``model``).
+    """A ``FittedMaterial`` from a fit JSON object (one fit, or a comparison: its best or ``model``).
 
     Raises ``ValueError`` naming what is wrong: not a fit, an unknown model or
     option, a missing or non-numeric parameter, a value outside its bounds.
@@ -137,7 +137,7 @@ def read_fit(path, model: str | None = None) -> FittedMaterial:
 
 
 def from_result(result, name: str = "material") -> FittedMaterial:
-    """A :class:`FittedMaterial` straight from a :class:`brdffit.FitResult`."""
+    """A ``FittedMaterial`` straight from a ``brdffit.FitResult``."""
     return from_dict(result.to_dict(), name)
 
 
@@ -147,7 +147,7 @@ class ExportResult:
 
     ``metrics`` compare the exported material, evaluated with brdffit's
     implementation of the renderer's model, with the fitted BRDF
-    (:func:`brdffit.export.refit.residual_metrics`); ``notes`` list what that
+    (``brdffit.export.refit.residual_metrics``); ``notes`` list what that
     implementation leaves out, with the expected size.
     """
 

@@ -14,15 +14,15 @@ f0 = min(0.04 · specularColor, 1).
 
 brdffit's kd/π + ks·S has no Fresnel, and glTF has nothing else: the
 exact parts of the mapping are the GGX distribution and α = roughness²
-(:func:`brdffit.conventions.roughness_to_ggx_alpha`) and, for an anisotropic
-fit, αt = mix(α, 1, strength²) (:func:`brdffit.conventions.gltf_anisotropy_to_alphas`);
+(``brdffit.conventions.roughness_to_ggx_alpha``) and, for an anisotropic
+fit, αt = mix(α, 1, strength²) (``brdffit.conventions.gltf_anisotropy_to_alphas``);
 the amplitudes cannot be matched at every angle.  So the exporter always
-refits glTF's model (:class:`GltfModel`) over the hemisphere and reports
+refits glTF's model (``GltfModel``) over the hemisphere and reports
 the residual — with one exception.  With KHR_materials_specular and
 specularColorFactor = 25, f0 = min(0.04 · 25, 1) = 1 and F_d = s at every
 angle, so a GGX fit (separable masking, grey ks, kd + ks ≤ 1) is reproduced
 exactly by metallic = 0, specularFactor = ks, baseColor = kd / (1 − ks),
-roughness = √α (:func:`exact_values`).  glTF has one specular lobe: mixtures are refused unless
+roughness = √α (``exact_values``).  glTF has one specular lobe: mixtures are refused unless
 ``collapse=True``.
 """
 

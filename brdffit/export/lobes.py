@@ -1,7 +1,7 @@
 """From a fitted model to a sum of renderer lobes: the exact mappings and the refit fallback.
 
 Used by the Mitsuba and MaterialX exporters, whose models are
-``kd/π + Σ_k a_k S_k`` (:class:`~brdffit.export.refit.LobeSum`): each fitted
+``kd/π + Σ_k a_k S_k`` (``brdffit.export.refit.LobeSum``): each fitted
 lobe becomes one renderer lobe.  A lobe whose formula the renderer's lobe
 contains (a rule's ``exact``) is copied; otherwise the whole sum is refitted.
 """
@@ -91,7 +91,7 @@ def sampling_widths(mappings: list[LobeMapping]) -> list[tuple[float, float]]:
 
 @dataclass(frozen=True)
 class LobeSumFit:
-    """The outcome of :func:`fit_lobe_sum`: target, values, metrics, and the refit (None when exact)."""
+    """The outcome of ``fit_lobe_sum``: target, values, metrics, and the refit (None when exact)."""
 
     target: rf.LobeSum
     values: dict[str, float]

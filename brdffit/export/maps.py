@@ -7,8 +7,8 @@ A maps folder (written by the spatially varying fit) holds
   model's parameters), ``NAME.stderr`` channels and ``status`` (0 = converged).
 
 Every texel's fitted BRDF is refitted with glTF's core metallic-roughness
-model (:class:`brdffit.export.gltf.GltfModel`, vmapped Levenberg–Marquardt,
-:func:`brdffit.export.refit.refit_batch`) and written in the glTF
+model (``brdffit.export.gltf.GltfModel``, vmapped Levenberg–Marquardt,
+``brdffit.export.refit.refit_batch``) and written in the glTF
 conventions: ``baseColor.png`` (sRGB-encoded RGB), ``metallicRoughness.png``
 (linear; roughness in G, metallic in B, R = 1 unused), float copies
 ``baseColor.exr`` / ``metallicRoughness.exr`` (linear, not referenced: core
@@ -112,7 +112,7 @@ def read_maps(folder) -> ParameterMaps:
 
 
 def _starts(kd: np.ndarray, ks: np.ndarray, alpha: np.ndarray, target: GltfModel) -> list[dict]:
-    """Vectorised dielectric / mixed / metal starts (see :func:`brdffit.export.gltf._starts`)."""
+    """Vectorised dielectric / mixed / metal starts (see ``brdffit.export.gltf._starts``)."""
     names = target.channel_names("base_color")
     roughness = np.sqrt(np.clip(alpha, MIN_ROUGHNESS**2, 1.0))
     starts = []
@@ -186,7 +186,7 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
 
 
 def srgb_decode(encoded: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`srgb_encode`."""
+    """Inverse of ``srgb_encode``."""
     encoded = np.clip(encoded, 0.0, 1.0)
     return np.where(encoded <= 0.04045, encoded / 12.92, ((encoded + 0.055) / 1.055) ** 2.4)
 

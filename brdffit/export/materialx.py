@@ -12,7 +12,7 @@ shader generators (pbrlib ``mx_microfacet_specular``), is the
 height-correlated Smith G2 evaluated at the average roughness √(αx αy), and
 roughness is clamped to ≤ 1.  So an isotropic GGX fit with
 ``masking=correlated`` exports exactly; everything else is refitted with
-that G (:class:`~brdffit.export.refit.Lobe` ``masking="correlated_average"``).
+that G (``brdffit.export.refit.Lobe`` ``masking="correlated_average"``).
 The reference shaders also multiply each microfacet lobe by an energy
 compensation 1 + F (1 − E(μo))/E(μo), E the lobe's directional albedo, which
 the MaterialX specification leaves to the renderer: it is not part of the

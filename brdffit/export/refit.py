@@ -3,13 +3,13 @@
 An export writes the renderer's own parameters.  Where the renderer's model
 contains brdffit's exactly (Beckmann or GGX lobes in Mitsuba, say) the
 parameters are copied and the residual is zero by construction; everywhere
-else the renderer's model — a :class:`Target` — is fitted to the source BRDF
-at a few thousand directions (:func:`directions`) by Levenberg–Marquardt
+else the renderer's model — a ``Target`` — is fitted to the source BRDF
+at a few thousand directions (``directions``) by Levenberg–Marquardt
 (``solve_batch`` of ``brdffit/fitting/_solver.py``, jitted, several starts at once), and
-:func:`residual_metrics` says how well it reproduces it.
+``residual_metrics`` says how well it reproduces it.
 
 Targets are immutable and hashable, so one compiled residual function serves
-every export to the same renderer model (:func:`_residual_function`).
+every export to the same renderer model (``_residual_function``).
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ class Param:
 
 @dataclass(frozen=True)
 class Target:
-    """A renderer's BRDF with free parameters; subclasses define :attr:`params` and :meth:`brdf`."""
+    """A renderer's BRDF with free parameters; subclasses define ``params`` and ``brdf``."""
 
     channels: int = 1
 
@@ -263,7 +263,7 @@ def directions(
       under φ → φ + π);
     * ωo = reflect(ωi, h) over half vectors h: 3 × ``n_theta_h`` (8)
       Gauss–Legendre nodes in θh on three panels graded by the narrowest and
-      widest Beckmann width (:func:`brdffit.conventions.equivalent_beckmann_sigma`)
+      widest Beckmann width (``brdffit.conventions.equivalent_beckmann_sigma``)
       × ``n_phi`` (16) azimuths, with dωo = 4 |ωi·h| dω_h.
     * Pairs with θo > 85° keep weight 0 (and a harmless ωo = N), so the size
       is fixed — 3,072 pairs by default, 12,288 anisotropic — and compiled
@@ -346,7 +346,7 @@ def residual_metrics(f_target, f_source, specular_source, dirs: Directions) -> d
       dωi dωo (Ngan et al. 2005's cosine-weighted L2; what a refit minimises);
     * ``albedo``: the directional albedo ∫ f cos θo dωo of source and target
       at each incidence of the quadrature (θi ≤ 85°, φi = 0) and their
-      largest relative difference (only for :func:`directions` sets; the
+      largest relative difference (only for ``directions`` sets; the
       quadrature resolves lobes, not the horizon cut at 85°, so the albedos
       themselves are good to about ±1 %, their difference — the same nodes
       for both — much better);
@@ -376,7 +376,7 @@ def residual_metrics(f_target, f_source, specular_source, dirs: Directions) -> d
 
 
 def quadrature_albedo(f, dirs: Directions) -> tuple[list[float], np.ndarray]:
-    """(θi in degrees, ∫ f cos θo dωo per channel) at each φi = 0 incidence of a :func:`directions` set."""
+    """(θi in degrees, ∫ f cos θo dωo per channel) at each φi = 0 incidence of a ``directions`` set."""
     f = np.asarray(f, float)
     theta, values = [], []
     for g in np.unique(dirs.group[np.abs(dirs.phi_i) < 1e-9]):
@@ -440,7 +440,7 @@ def refit(
     """Fit ``target`` to the brdffit model ``model(params)`` over ``dirs`` from each start; keep the best.
 
     Least squares in the reflected radiance, cosine-weighted over both
-    hemispheres (``rel_rms`` of :func:`residual_metrics`), solved by
+    hemispheres (``rel_rms`` of ``residual_metrics``), solved by
     Levenberg–Marquardt from all starts at once.
     """
     f_source, specular = source_values(model, params, dirs)
@@ -466,7 +466,7 @@ def refit(
 def compare(
     target: Target, values: Mapping[str, float], model: Model, params: Mapping[str, float], dirs: Directions
 ) -> dict:
-    """:func:`residual_metrics` of given target parameters (no fitting): the check of an exact mapping."""
+    """``residual_metrics`` of given target parameters (no fitting): the check of an exact mapping."""
     f_source, specular = source_values(model, params, dirs)
     return residual_metrics(target_values(target, values, dirs), f_source, specular, dirs)
 
@@ -475,7 +475,7 @@ def compare(
 
 
 def _pack_arrays(target: Target, values: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Vectorised :meth:`Target.pack`: (T, P) unbounded coordinates, 0.1 % inside the bounds."""
+    """Vectorised ``Target.pack``: (T, P) unbounded coordinates, 0.1 % inside the bounds."""
     columns = []
     for p in target.params:
         v = np.asarray(values[p.name], float)
@@ -518,7 +518,7 @@ def refit_batch(
     starts: Sequence[Mapping[str, np.ndarray]],
     chunk: int = 256,
 ) -> tuple[dict, np.ndarray, np.ndarray]:
-    """:func:`refit` for T parameter sets at once (texels): vmapped Levenberg–Marquardt in chunks.
+    """``refit`` for T parameter sets at once (texels): vmapped Levenberg–Marquardt in chunks.
 
     ``params`` and each start map names to arrays (T,).  Returns (values:
     name → (T,), rel_rms (T,), converged (T,) bool).  Chunks are padded to a

@@ -4,12 +4,12 @@ The stage between a model and a posterior.  Modules:
 
 * ``_layout.py``: how a vector of unbounded coordinates maps to model parameters;
 * ``_starts.py``: starting points read from the data, the multistart grid;
-* ``_residuals.py``: the residual forms (:data:`LOSSES`), masks and fit metrics;
-* ``_solver.py``: optimistix's Levenberg–Marquardt as brdffit uses it, and the generic :func:`least_squares`;
+* ``_residuals.py``: the residual forms (``LOSSES``), masks and fit metrics;
+* ``_solver.py``: optimistix's Levenberg–Marquardt as brdffit uses it, and the generic ``least_squares``;
 * ``_checks.py``: checks of a fit's inputs;
-* ``_single.py``: one model fitted (``fit_model``); ``_fit.py``: :func:`fit`, one model or several;
-* ``_result.py``: :class:`FitResult` and its report;
-* ``_comparison.py``: :func:`compare` and :class:`Comparison`.
+* ``_single.py``: one model fitted (``fit_model``); ``_fit.py``: ``fit``, one model or several;
+* ``_result.py``: ``FitResult`` and its report;
+* ``_comparison.py``: ``compare`` and ``Comparison``.
 """
 
 from ._comparison import Comparison, compare

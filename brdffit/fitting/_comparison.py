@@ -1,4 +1,4 @@
-"""Model comparison: several models fitted to one file and ranked by AIC (:class:`Comparison`)."""
+"""Model comparison: several models fitted to one file and ranked by AIC (``Comparison``)."""
 
 from __future__ import annotations
 

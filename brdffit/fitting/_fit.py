@@ -29,20 +29,20 @@ def fit(
     atol: float = DEFAULT_ATOL,
     throw: bool = True,
 ):
-    """Fit ``model`` to ``measurements`` by Levenberg–Marquardt; return a :class:`FitResult`.
+    """Fit ``model`` to ``measurements`` by Levenberg–Marquardt; return a ``FitResult``.
 
-    ``model`` is a name (``"beckmann"``, ``"ggx+blinn_phong"``), a :class:`Model`,
+    ``model`` is a name (``"beckmann"``, ``"ggx+blinn_phong"``), a ``Model``,
     a list of names, or ``"all"`` (every registered single-lobe model); the
-    last two return a :class:`Comparison`.
+    last two return a ``Comparison``.
 
     - ``init``: starting values (added to the multistart set; others are read from the data).
     - ``fix``: parameters held at given values, e.g. ``{"f0": 0.04}``.
     - ``bounds``: narrower bounds, e.g. ``{"sigma": (0.05, 0.5)}``.
-    - ``loss``: a residual form of :data:`brdffit.LOSSES` (default chi2 with stderr, else log).
+    - ``loss``: a residual form of ``brdffit.LOSSES`` (default chi2 with stderr, else log).
     - ``multistart``: number of roughness starts (factor-2 grid around the width read from the data).
     - ``theta_max`` / ``retro_hole``: masks in degrees; per-sample ``weight`` is always applied.
     - ``options``: model options (``masking="correlated"``, ``thread_phi``).
-    - ``throw``: raise :class:`FitError` when the solver does not converge (else inspect ``.converged``).
+    - ``throw``: raise ``FitError`` when the solver does not converge (else inspect ``.converged``).
     """
     if (isinstance(model, str) and model == "all") or isinstance(model, (list, tuple)):
         return compare(

@@ -1,6 +1,6 @@
 """The parameter layout of a fit: how a vector of unbounded coordinates maps to model parameters.
 
-Every free parameter gets an unbounded coordinate (see :mod:`brdffit.params`);
+Every free parameter gets an unbounded coordinate (see ``brdffit.params``);
 mixture weights are a softmax of K − 1 coordinates.  With ``natural=True`` the
 coordinates are the parameters themselves (and w_0 … w_{K−2}): the coordinates
 in which the covariance is reported.
@@ -86,7 +86,7 @@ def jacobian_and_prediction(layout: Layout, q, args):
 
 
 def natural_vector(layout: Layout, params: Mapping, xp=jnp):
-    """The natural coordinates (:attr:`Layout.natural`) of the parameter values: the free parameters, then
+    """The natural coordinates (``Layout.natural``) of the parameter values: the free parameters, then
     w_0 … w_{K−2} (jax-traceable; ``xp=np`` for floats)."""
     entries = [params[name] for name, *_ in layout.free]
     entries += [params[f"w_{k}"] for k in range(layout.n_lobes - 1)] if layout.weights_free else []

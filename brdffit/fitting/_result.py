@@ -1,4 +1,4 @@
-"""The result of a single fit: :class:`FitResult`, its lmfit-style report and JSON form."""
+"""The result of a single fit: ``FitResult``, its lmfit-style report and JSON form."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ DEGENERATE = 0.95
 
 
 class FitError(ConvergenceError):
-    """A fit that did not converge; ``.result`` is the :class:`FitResult` it reached."""
+    """A fit that did not converge; ``.result`` is the ``FitResult`` it reached."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,7 +1,7 @@
 """``fit()``: one model fitted to one set of measurements by Levenberg–Marquardt, with honest errors.
 
 ``fit(measurements, model)`` maps every free parameter to an unbounded
-coordinate (see :mod:`brdffit.params`), starts from several roughness values
+coordinate (see ``brdffit.params``), starts from several roughness values
 (``_starts.py``), solves all starts at once with optimistix's
 Levenberg–Marquardt (jitted, vmapped, float64) and keeps the best.
 Uncertainties come from JᵀJ at the optimum in the user's parameters (the
@@ -46,7 +46,7 @@ def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacob
     """Every start for ``max_steps``, then the parameters at the lowest cost, in one dispatch.
 
     With ``with_jacobian``, also the natural-coordinate Jacobian and the prediction
-    at that point: what :func:`_summarise` needs when nothing ended at a bound
+    at that point: what ``_summarise`` needs when nothing ended at a bound
     (the common case), so a fit costs one round trip to the device, not four.
     """
     solutions, results, steps, costs = solve_batch(residual_function(layout), u0, args, rtol, atol, max_steps)
@@ -88,7 +88,7 @@ def fit_model(
     atol: float = DEFAULT_ATOL,
     throw: bool = True,
 ):
-    """:func:`brdffit.fit` of one model (a name or a :class:`Model`): the :class:`FitResult`."""
+    """``brdffit.fit`` of one model (a name or a ``Model``): the ``FitResult``."""
     if not isinstance(measurements, Measurements):
         raise TypeError("measurements must be a brdffit.Measurements (see brdffit.read_csv)")
     if isinstance(model, str):
@@ -234,10 +234,10 @@ def _summarise(
     n_free,
     evaluated=None,
 ) -> FitResult:
-    """The :class:`FitResult` at ``u_best``.
+    """The ``FitResult`` at ``u_best``.
 
     ``evaluated``: (parameter values, natural Jacobian, prediction) already
-    computed at ``u_best`` with every parameter of ``layout`` free (from :func:`_screen`).
+    computed at ``u_best`` with every parameter of ``layout`` free (from ``_screen``).
     """
     if evaluated is None:
         params = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_best)).items()}

@@ -1,7 +1,7 @@
 """Levenberg–Marquardt through optimistix: the one place brdffit calls a solver.
 
 ``least_squares`` is the generic, jitted, float64 entry point (the NIST StRD
-tests drive it directly); :func:`brdffit.fit` builds BRDF residuals on top of
+tests drive it directly); ``brdffit.fit`` builds BRDF residuals on top of
 it and solves many starts at once with ``vmap``.
 """
 
@@ -47,9 +47,9 @@ def levenberg_marquardt(rtol: float, atol: float) -> optx.LevenbergMarquardt:
     - Cholesky on the normal equations (JᵀJ + λI, positive definite for λ > 0):
       faster than QR on tall Jacobians, and it does not deadlock when
       sharded over devices, as batched LAPACK QR did on two CPU devices.  It is
-      :class:`NormalCholesky`, which also runs inside ``shard_map``.
+      ``NormalCholesky``, which also runs inside ``shard_map``.
     - A step that changes the loss only at rounding level is accepted (see
-      :class:`_RoundingTolerantTrustRegion`).
+      ``_RoundingTolerantTrustRegion``).
     """
     solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=NormalCholesky())
     return eqx.tree_at(lambda s: s.search, solver, _RoundingTolerantTrustRegion())
@@ -64,7 +64,7 @@ class NormalCholesky(lx.AbstractLinearSolver):
     inside ``jax.shard_map`` one structure carries the mesh's sharding and
     the other does not, so the check fails ("Incompatible linear operator
     structures").  Working on the matrix avoids it, and lets one compiled
-    LM program run on every device (:func:`brdffit.fit_batch`).  Not
+    LM program run on every device (``brdffit.fit_batch``).  Not
     transposable: LM's solves are not differentiated.
     """
 
@@ -201,7 +201,7 @@ def least_squares(
     ``residuals`` must be a jax-traceable function of (x, args) returning a
     vector.  The covariance is (JᵀJ)⁻¹ at the solution, times χ²/dof when
     ``scale_covariance`` (unknown noise scale, as lmfit and NIST do).
-    Non-convergence raises :class:`ConvergenceError` unless ``throw=False``.
+    Non-convergence raises ``ConvergenceError`` unless ``throw=False``.
     """
     x0 = jnp.atleast_1d(jnp.asarray(x0, jnp.float64))
     args = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float64), args)

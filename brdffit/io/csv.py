@@ -1,6 +1,5 @@
 """The brdffit measurement CSV format.
 
-::
 
     # model: "beckmann"            <- '# key: value' lines are metadata (JSON or text)
     # any other '#' line is a comment

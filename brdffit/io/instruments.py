@@ -76,7 +76,7 @@ def read_lumos(path) -> Measurements:
 
 def read_merl_binary(path) -> Measurements:
     """A MERL ``.binary`` file (90 × 90 × 180 half/difference table) as RGB measurements at its cell
-    centres, every θh cell, every 5th θd and 10th φd (see :mod:`brdffit.io.merl`)."""
+    centres, every θh cell, every 5th θd and 10th φd (see ``brdffit.io.merl``)."""
     from .merl import read_merl_measurements
 
     return read_merl_measurements(path)
@@ -86,7 +86,7 @@ FORMATS = {"lumos": read_lumos, "merl": read_merl_binary}
 
 
 def read_instrument(path, format: str) -> Measurements:
-    """Read ``path`` written in instrument ``format`` (one of :data:`FORMATS`)."""
+    """Read ``path`` written in instrument ``format`` (one of ``FORMATS``)."""
     if format not in FORMATS:
         raise ValueError(f"unknown input format {format!r}; known formats: {', '.join(FORMATS)}")
     return FORMATS[format](path)

@@ -1,6 +1,6 @@
 """The MERL BRDF ``.binary`` format (Matusik et al. 2003): reader, writer and lookup.
 
-Layout (little-endian, as written by MERL's tools)::
+Layout (little-endian, as written by MERL's tools):
 
     int32 dims[3] = (90, 90, 180)                      θh × θd × φd
     float64 red[90·90·180], green[…], blue[…]          index = φd + 180 (θd + 90 θh)
@@ -100,7 +100,7 @@ def directions_from_half_diff(theta_h, theta_d, phi_d):
 
 
 def tabulate(brdf: Callable[[np.ndarray, np.ndarray], np.ndarray], source: str | None = None) -> MerlTable:
-    """A :class:`MerlTable` of ``brdf(wi, wo) -> (..., 3)`` at every cell centre; cells with a direction
+    """A ``MerlTable`` of ``brdf(wi, wo) -> (..., 3)`` at every cell centre; cells with a direction
     below the horizon are missing (as in MERL's own files)."""
     wi, wo = directions_from_half_diff(*cell_centres())
     rgb = np.empty(DIMS + (3,))
@@ -162,7 +162,7 @@ def write_merl(table: MerlTable | np.ndarray, path, *, overwrite: bool = False) 
 
 
 def to_measurements(table: MerlTable, stride=DEFAULT_STRIDE, theta_max: float | None = None):
-    """:class:`~brdffit.Measurements` (RGB) at the cell centres of every ``stride`` (θh, θd, φd) cell.
+    """``brdffit.Measurements`` (RGB) at the cell centres of every ``stride`` (θh, θd, φd) cell.
 
     Missing cells and directions below the horizon (or above ``theta_max``
     degrees) are left out.  ``stride=(1, 1, 1)`` gives every cell (≈ 1.1 M samples).
@@ -201,5 +201,5 @@ def to_measurements(table: MerlTable, stride=DEFAULT_STRIDE, theta_max: float | 
 
 
 def read_merl_measurements(path, stride=DEFAULT_STRIDE, theta_max: float | None = None):
-    """Read a ``.binary`` file straight into :class:`~brdffit.Measurements` (see :func:`to_measurements`)."""
+    """Read a ``.binary`` file straight into ``brdffit.Measurements`` (see ``to_measurements``)."""
     return to_measurements(read_merl(path), stride=stride, theta_max=theta_max)

@@ -184,8 +184,8 @@ def _albedo_specs(channels: int) -> tuple[ParamSpec, ...]:
 class Model:
     """A BRDF model ``kd/π + ks · Σ_k w_k S_k`` (one or more lobes), mono or RGB.
 
-    Build one with :func:`get`; evaluate with :meth:`brdf` (directions as
-    unit vectors in the local frame) or :func:`brdffit.evaluate` (angles in
+    Build one with ``get``; evaluate with ``brdf`` (directions as
+    unit vectors in the local frame) or ``brdffit.evaluate`` (angles in
     degrees).
     """
 
@@ -342,7 +342,7 @@ class Model:
         return tuple(n for n in self.param_names if n not in amplitudes)
 
     def brdf_for_fitting(self, params: Mapping[str, jax.Array], wi: jax.Array, wo: jax.Array) -> jax.Array:
-        """:meth:`brdf`'s values, with a cheaper derivative in the parameters (not in the directions).
+        """``brdf``'s values, with a cheaper derivative in the parameters (not in the directions).
 
         f = kd/π + ks·S(shape), and S does not depend on kd, ks.  A Jacobian
         in P parameters by forward mode pushes P tangents through S; here
@@ -375,7 +375,7 @@ def _lobe_of(model: Model, shape, wi, wo):
 
 @partial(jax.custom_jvp, nondiff_argnums=(0,))
 def _fitting_lobe(model: Model, shape, wi, wo):
-    """S(shape; ωi, ωo) with the derivative rule of :meth:`Model.brdf_for_fitting`."""
+    """S(shape; ωi, ωo) with the derivative rule of ``Model.brdf_for_fitting``."""
     return _lobe_of(model, shape, wi, wo)
 
 

@@ -12,7 +12,7 @@ text's worked examples use N = +y) and return k_spec / k_diff without the
 normalisation that the registered models add.
 
 They exist so the text's worked numbers can be reproduced from the public
-API, and so each registered model (:mod:`brdffit.models`) can be tested
+API, and so each registered model (``brdffit.models``) can be tested
 against the formula it comes from (``tests/unit/test_seed.py``).  Where the
 text is wrong (a dropped sign in the Phong example, a rounded half vector),
 the function follows the primary source and its docstring says so.

@@ -1,13 +1,13 @@
 """Posterior sampling: emcee over a jitted JAX log-probability, with priors and convergence diagnostics.
 
 The stage after a fit (this package is ``sampling`` so that the function
-:func:`brdffit.posterior` does not shadow it).  Modules:
+``brdffit.posterior`` does not shadow it).  Modules:
 
-* ``_priors.py``: :class:`Prior` and the default priors;
+* ``_priors.py``: ``Prior`` and the default priors;
 * ``_logprob.py``: the log-probability (likelihoods, XLA options, walker batching);
 * ``_diagnostics.py``: τ, ESS, split R̂ and the convergence verdict;
-* ``_sampler.py``: :func:`posterior`;
-* ``_result.py``: :class:`Posterior`.
+* ``_sampler.py``: ``posterior``;
+* ``_result.py``: ``Posterior``.
 """
 
 from ._diagnostics import split_rhat

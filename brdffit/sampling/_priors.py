@@ -69,7 +69,7 @@ class Prior:
 
 
 def parse_prior(value) -> Prior:
-    """A :class:`Prior` from text (``"log_uniform(1e-3, 2)"``), a number (fixed) or a Prior."""
+    """A ``Prior`` from text (``"log_uniform(1e-3, 2)"``), a number (fixed) or a Prior."""
     if isinstance(value, Prior):
         return value
     if isinstance(value, (int, float)):

@@ -1,4 +1,4 @@
-"""The result of posterior sampling: :class:`Posterior`, immutable, with its diagnostics."""
+"""The result of posterior sampling: ``Posterior``, immutable, with its diagnostics."""
 
 from __future__ import annotations
 

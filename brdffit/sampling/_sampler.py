@@ -100,8 +100,8 @@ def posterior(
 ) -> Posterior:
     """Sample the posterior of ``model`` given ``measurements`` with emcee.
 
-    ``priors`` maps parameter names to :class:`Prior` or text (``"log_uniform(1e-3, 2)"``,
-    ``"gaussian(0.04, 0.01)"``, ``"fixed(0.04)"``); others take :func:`default_prior`.
+    ``priors`` maps parameter names to ``Prior`` or text (``"log_uniform(1e-3, 2)"``,
+    ``"gaussian(0.04, 0.01)"``, ``"fixed(0.04)"``); others take ``default_prior``.
     ``likelihood`` is ``gaussian`` (default with stderr), ``lognormal`` (default
     without), or ``student_t`` (with ``nu``).  Without stderr the noise scale
     ``ln_sigma`` is sampled too.  ``burn`` defaults to a third of ``steps``.

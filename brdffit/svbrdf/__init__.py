@@ -3,7 +3,7 @@
 The stage after batched fitting for a flat sample photographed under several
 lights.  Modules:
 
-* ``_stack.py``: the stack's TOML description, per-texel geometry, images as :class:`~brdffit.Problems`;
+* ``_stack.py``: the stack's TOML description, per-texel geometry, images as ``brdffit.Problems``;
 * ``_maps.py``: parameter maps (multi-channel EXR, PNG previews, ``maps.json``);
 * ``_render.py``: a fitted BRDF on a sphere, or a parameter map, under a directional light.
 """

@@ -132,7 +132,7 @@ def write_maps(
 
 
 def read_maps(folder) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """(maps.json contents, {channel: (H, W)}) of a maps folder written by :func:`write_maps`."""
+    """(maps.json contents, {channel: (H, W)}) of a maps folder written by ``write_maps``."""
     folder = Path(folder)
     if not (folder / MAPS_JSON).exists() or not (folder / MAPS_FILE).exists():
         raise ValueError(f"{folder}: not a maps folder (needs {MAPS_JSON} and {MAPS_FILE}; see brdffit fit-images)")

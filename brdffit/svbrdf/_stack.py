@@ -1,7 +1,7 @@
 """Image stacks of a flat sample: per-texel geometry and OpenImageIO input, as batched fitting problems.
 
 A *stack* is a set of images of one flat sample, each under its own light,
-described by a TOML file (``brdffit synth-images`` writes one)::
+described by a TOML file (``brdffit synth-images`` writes one):
 
     [sample]
     width = 64.0                  # sample extent along x (mm; any unit, used consistently)
@@ -57,7 +57,7 @@ class Emitter:
 
 @dataclass(frozen=True)
 class Stack:
-    """A parsed stack description (the images are read by :func:`read_stack`)."""
+    """A parsed stack description (the images are read by ``read_stack``)."""
 
     path: Path
     width: float
