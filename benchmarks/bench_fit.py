@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _results import Run, alone, compared, note
 from scipy.optimize import least_squares
 from scipy.special import erfc
 
@@ -57,8 +58,16 @@ def best_of(function, repeat):
 
 
 def main():
+    started = Run.now()
     design = data_synth.make_design("random", n=3000, distribution="cosine", seed=1).limited(theta_max=85.0)
     data = data_synth.synthesize("beckmann", TRUTH, design, data_synth.Noise(relative=0.01), seed=2)
+    run = Run(
+        "bench_fit",
+        f"One 3-parameter Beckmann fit (kd, ks, σ) of {len(data):,} samples, 1 % noise, χ²: "
+        "brdffit.fit against scipy least_squares(lm) and lmfit on the same data, best of 10; "
+        "and the brdffit fit CLI from a cold process",
+        started,
+    )
     wi, wo = data.directions()
     y, sigma_y = data.values, data.stderr
     print(f"{len(data)} samples, 3 parameters, 1 % noise; best of several runs; this machine: {os.cpu_count()} cores")
@@ -85,24 +94,34 @@ def main():
 
     brdffit.fit(data, "beckmann", multistart=1)  # compile
     t_fit, result = best_of(lambda: brdffit.fit(data, "beckmann", multistart=1), 10)
-    print(f"brdffit.fit (whole call)  {t_fit * 1e3:8.2f} ms   sigma = {result.values['sigma']:.6f}  "
-          f"({result.statistics['steps']} steps)")
-
-    import sys as _sys
+    print(
+        f"brdffit.fit (whole call)  {t_fit * 1e3:8.2f} ms   sigma = {result.values['sigma']:.6f}  "
+        f"({result.statistics['steps']} steps)"
+    )
 
     import jax
     import jax.numpy as jnp
 
-    fit_module = _sys.modules["brdffit.fit"]
+    from brdffit.fitting import _layout as fit_module
+    from brdffit.fitting import _residuals, _solver
+
     with jax.enable_x64(True):
-        layout = fit_module.Layout(result.model, tuple(
-            (s.name, brdffit.params.transform_for(s, s.lower, s.upper), s.lower, s.upper)
-            for s in result.model.param_specs), (), False, False)
-        prepared = brdffit.residuals.prepare(data, "chi2")
+        layout = fit_module.Layout(
+            result.model,
+            tuple(
+                (s.name, brdffit.params.transform_for(s, s.lower, s.upper), s.lower, s.upper)
+                for s in result.model.param_specs
+            ),
+            (),
+            False,
+            False,
+        )
+        prepared = _residuals.prepare(data, "chi2")
         args = tuple(jnp.asarray(a) for a in prepared.as_args())
         u0 = jnp.asarray(layout.unbounded(dict(zip(("kd", "ks", "sigma"), START))))[None]
         solve = lambda: jax.block_until_ready(  # noqa: E731
-            brdffit.solver.solve_batch(fit_module.residual_function(layout), u0, args, 1e-10, 1e-12, 100))
+            _solver.solve_batch(fit_module.residual_function(layout), u0, args, 1e-10, 1e-12, 100)
+        )
         solve()
         t_solver, _ = best_of(solve, 20)
     print(f"brdffit solver alone      {t_solver * 1e3:8.2f} ms")
@@ -115,10 +134,58 @@ def main():
         brdffit.write_csv(data, csv)
         env = dict(os.environ, BRDFFIT_CACHE_DIR=str(Path(folder) / "cache"))
         command = [sys.executable, "-m", "brdffit", "fit", str(csv), "--model", "beckmann"]
+        cli = {}
         for label in ("cold (empty cache)", "warm (cache filled)"):
             start = time.perf_counter()
             subprocess.run(command, env=env, check=True, capture_output=True)
-            print(f"brdffit fit CLI, {label:<20} {time.perf_counter() - start:6.2f} s")
+            cli[label] = time.perf_counter() - start
+            print(f"brdffit fit CLI, {label:<20} {cli[label]:6.2f} s")
+
+    scipy_name, lmfit_name = 'scipy least_squares(method="lm"), numpy residuals', "lmfit minimize(leastsq)"
+    figures = [
+        compared(
+            "time per fit, whole brdffit.fit call (data-driven start, covariance, statistics)",
+            t_fit * 1e3,
+            "ms",
+            scipy_name,
+            t_scipy * 1e3,
+            t_scipy / t_fit,
+        )
+    ]
+    if t_lmfit:
+        figures.append(
+            compared(
+                "time per fit, whole brdffit.fit call", t_fit * 1e3, "ms", lmfit_name, t_lmfit * 1e3, t_lmfit / t_fit
+            )
+        )
+    figures.append(
+        compared(
+            "time per fit, brdffit's solver alone", t_solver * 1e3, "ms", scipy_name, t_scipy * 1e3, t_scipy / t_solver
+        )
+    )
+    if t_lmfit:
+        figures.append(
+            compared(
+                "time per fit, brdffit's solver alone",
+                t_solver * 1e3,
+                "ms",
+                lmfit_name,
+                t_lmfit * 1e3,
+                t_lmfit / t_solver,
+            )
+        )
+    figures.append(alone("brdffit fit CLI, cold process, empty caches", cli["cold (empty cache)"], "s"))
+    figures.append(alone("brdffit fit CLI, cold process, caches filled", cli["warm (cache filled)"], "s"))
+    notes = [
+        note("samples", len(data)),
+        note("brdffit.fit LM steps", result.statistics["steps"]),
+        note("scipy evaluations", sol.nfev),
+        note("σ, brdffit", result.values["sigma"]),
+        note("σ, scipy", sol.x[2]),
+    ]
+    if t_lmfit:
+        notes.append(note("σ, lmfit", out.params["sigma"].value))
+    run.write(figures, notes)
 
 
 if __name__ == "__main__":

@@ -18,9 +18,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _results import Run, alone, counts, note
 
 import brdffit
-from brdffit.images import load_stack, read_exr, read_stack, stack_problems, write_maps
+from brdffit.svbrdf import load_stack, read_exr, read_stack, stack_problems, write_maps
 from data_synth.images import write_stack
 
 
@@ -28,10 +29,13 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=512, help="texels along each side (default 512)")
     parser.add_argument("--model", default="beckmann", help="model (default beckmann)")
-    parser.add_argument("--devices", type=int, default=None,
-                        help="JAX CPU devices, as the CLI sets them (default: one per core)")
+    parser.add_argument(
+        "--devices", type=int, default=None, help="JAX CPU devices, as the CLI sets them (default: one per core)"
+    )
     args = parser.parse_args()
-    print(f"{brdffit.use_cpu_cores(args.devices)} JAX CPU device(s)")
+    started_run = Run.now()
+    devices = brdffit.use_cpu_cores(args.devices)
+    print(f"{devices} JAX CPU device(s)")
 
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
@@ -40,7 +44,8 @@ def main():
 
         started = time.perf_counter()
         toml = write_stack(folder / "stack", args.model, size=args.size)
-        print(f"synthesized {args.size}×{args.size} texels × 12 lights in {time.perf_counter() - started:.1f} s")
+        t_synth = time.perf_counter() - started
+        print(f"synthesized {args.size}×{args.size} texels × 12 lights in {t_synth:.1f} s")
 
         started = time.perf_counter()
         stack = load_stack(toml)
@@ -61,10 +66,40 @@ def main():
         print(f"read + problems   {t_read:7.2f} s")
         print(f"fit_batch         {t_fit:7.2f} s   {texels / t_fit:10,.0f} fits/s   status {result.status_counts()}")
         print(f"write maps        {t_write:7.2f} s")
-        print(f"total             {t_read + t_fit + t_write:7.2f} s for {texels:,} texels "
-              f"(target: under 60 s for 512×512)")
+        print(
+            f"total             {t_read + t_fit + t_write:7.2f} s for {texels:,} texels "
+            f"(target: under 60 s for 512×512)"
+        )
         print(f"{roughness}: median |error| {np.median(error):.2%}, max {error.max():.2%}")
-        print(f"peak resident memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(f"peak resident memory {peak:.0f} MB")
+
+    total = t_read + t_fit + t_write
+    target = {"target": "under 60 s for 512×512", "met": total < 60} if args.size == 512 else {}
+    run = Run(
+        "bench_images",
+        f"A whole synthetic SVBRDF stack ({args.size}×{args.size} texels × 12 lights, "
+        f"{args.model}): read it, fit every texel with brdffit.fit_batch, write the maps",
+        started_run,
+    )
+    run.write(
+        [
+            alone("read the stack + build the problems", t_read, "s"),
+            alone("fit_batch over every texel (compiled on a warm-up stack)", t_fit, "s"),
+            alone("fit_batch throughput", texels / t_fit, "fits/s"),
+            alone("write the maps", t_write, "s"),
+            alone(f"total for {texels:,} texels", total, "s", **target),
+        ],
+        [
+            note("texels", texels),
+            note("JAX CPU devices", devices),
+            note("synthesizing the stack", t_synth, "s"),
+            note("status", counts(result.status_counts())),
+            note(f"{roughness}: median |error| against the truth map", 100 * float(np.median(error)), "%"),
+            note(f"{roughness}: max |error| against the truth map", 100 * float(error.max()), "%"),
+            note("peak resident memory of the process", peak, "MB"),
+        ],
+    )
 
 
 if __name__ == "__main__":
