@@ -33,9 +33,8 @@ def evaluate(model: Model | str, params: Mapping[str, float], theta_i, phi_i, th
     ``params`` may leave out parameters: their registry defaults are used.
     Returns shape ``broadcast(angles)`` for mono models, ``(..., 3)`` for RGB.
 
-    ```python
-    evaluate("beckmann", {"sigma": 0.3, "kd": 0.0, "ks": 1.0}, 30, 0, 30, 180)
-    ```
+    For example ``evaluate("beckmann", {"sigma": 0.3, "kd": 0.0, "ks": 1.0}, 30, 0, 30, 180)``
+    is the lobe at θi = θo = 30° in the plane of incidence, in the mirror direction.
     """
     model, values = _resolve(model, params)
     wi, wo = directions_from_degrees(*np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o))

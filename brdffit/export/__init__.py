@@ -18,10 +18,8 @@ exported material is from the fitted BRDF — measured over the hemisphere
 * ``materialx``: an ``add`` of ``oren_nayar_diffuse_bsdf`` and
   ``generalized_schlick_bsdf`` nodes (``brdffit.export.materialx``).
 
-```python
-result = export("fit.json", "mitsuba", "material.xml")
-print(result.summary())
-```
+``export("fit.json", "mitsuba", "material.xml")`` writes the file and returns the
+result, whose ``summary()`` gives the conversions and the expected error.
 
 The submodules are imported when used: ``import brdffit.export`` is cheap.
 """

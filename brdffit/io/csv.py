@@ -14,6 +14,7 @@ Every error names ``file:line:column``.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import re
@@ -76,24 +77,14 @@ def _check_header(path, line, columns):
     return seen
 
 
-def read_csv(path) -> Measurements:
-    """Read and validate a measurement CSV file (see the module docstring)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MeasurementFileError(path, 0, 0, "no such file") from None
-    except UnicodeDecodeError as error:
-        raise MeasurementFileError(path, 1, 0, f"not a UTF-8 text file ({error.reason})") from None
-    except OSError as error:
-        raise MeasurementFileError(path, 0, 0, error.strerror or str(error)) from None
-
+def _read_lines(path, lines: list[str]):
+    """(table, columns, metadata), cell by cell: every error names ``file:line:column``."""
     metadata: dict[str, Any] = {}
     header: list[str] | None = None
     columns: dict[str, int] = {}
     rows: list[list[float]] = []
     last_line = 0
-    for number, raw in enumerate(text.splitlines(), 1):
+    for number, raw in enumerate(lines, 1):
         last_line = number
         line = raw.strip()
         if not line:
@@ -138,7 +129,68 @@ def read_csv(path) -> Measurements:
     if not rows:
         raise MeasurementFileError(path, last_line, 0, "no data rows after the header")
 
-    table = np.array(rows, dtype=np.float64)
+    return np.array(rows, dtype=np.float64), columns, metadata
+
+
+def _read_fast(path, lines: list[str]):
+    """(table, columns, metadata) with numpy's vectorised parser, or (None, None, None) if any row is not valid.
+
+    The same rules as :func:`_read_lines`: comment and blank lines skipped,
+    ``#`` lines before the header are metadata, every cell a finite number,
+    θ in [0, 90], stderr > 0, weight ≥ 0.  Anything else is left to
+    ``_read_lines``, so every error message is the line-by-line reader's.
+    """
+    metadata: dict[str, Any] = {}
+    for number, raw in enumerate(lines, 1):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            match = _META.match(line)
+            if match:
+                metadata[match.group(1)] = _parse_meta(match.group(2))
+            continue
+        header = [cell.strip() for cell in line.split(",")]
+        columns = _check_header(path, number, header)
+        break
+    else:
+        return None, None, None
+    rows = [raw for raw in lines[number:] if raw.strip() and not raw.lstrip().startswith("#")]
+    if not rows:
+        return None, None, None
+    try:
+        table = np.loadtxt(io.StringIO("\n".join(rows)), delimiter=",", comments=None, dtype=np.float64, ndmin=2)
+    except ValueError:
+        return None, None, None
+    if table.shape != (len(rows), len(header)) or not np.all(np.isfinite(table)):
+        return None, None, None
+    for name, index in columns.items():
+        column = table[:, index - 1]
+        if name in ("theta_i", "theta_o") and np.any((column < 0.0) | (column > 90.0)):
+            return None, None, None
+        if name.startswith("stderr") and np.any(column <= 0):
+            return None, None, None
+        if name == "weight" and np.any(column < 0):
+            return None, None, None
+    return table, columns, metadata
+
+
+def read_csv(path) -> Measurements:
+    """Read and validate a measurement CSV file (see the module docstring)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MeasurementFileError(path, 0, 0, "no such file") from None
+    except UnicodeDecodeError as error:
+        raise MeasurementFileError(path, 1, 0, f"not a UTF-8 text file ({error.reason})") from None
+    except OSError as error:
+        raise MeasurementFileError(path, 0, 0, error.strerror or str(error)) from None
+
+    lines = text.splitlines()
+    table, columns, metadata = _read_fast(path, lines)
+    if table is None:  # something in the rows is wrong: the line-by-line reader says where
+        table, columns, metadata = _read_lines(path, lines)
     column = lambda name: table[:, columns[name] - 1]  # noqa: E731
     rgb = "value" not in columns
     values = np.stack([column(c) for c in RGB_COLUMNS], axis=1) if rgb else column("value")
