@@ -44,25 +44,7 @@ def fit(
     - ``options``: model options (``masking="correlated"``, ``thread_phi``).
     - ``throw``: raise ``FitError`` when the solver does not converge (else inspect ``.converged``).
     """
-    if (isinstance(model, str) and model == "all") or isinstance(model, (list, tuple)):
-        return compare(
-            measurements,
-            names() if isinstance(model, str) else model,
-            init=init,
-            fix=fix,
-            bounds=bounds,
-            loss=loss,
-            multistart=multistart,
-            theta_max=theta_max,
-            retro_hole=retro_hole,
-            options=options,
-            max_steps=max_steps,
-            rtol=rtol,
-            atol=atol,
-        )
-    return fit_model(
-        measurements,
-        model,
+    settings = dict(
         init=init,
         fix=fix,
         bounds=bounds,
@@ -74,5 +56,7 @@ def fit(
         max_steps=max_steps,
         rtol=rtol,
         atol=atol,
-        throw=throw,
     )
+    if (isinstance(model, str) and model == "all") or isinstance(model, (list, tuple)):
+        return compare(measurements, names() if isinstance(model, str) else model, **settings)
+    return fit_model(measurements, model, throw=throw, **settings)
