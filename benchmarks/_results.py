@@ -27,13 +27,11 @@ its devices up.
 from __future__ import annotations
 
 import datetime as _datetime
-import json
 import os
 import platform
 import shlex
 import subprocess
 import sys
-import tempfile
 import time
 from importlib import metadata
 from pathlib import Path
@@ -155,20 +153,12 @@ def command() -> str:
 
 
 def write_json(path: Path, payload: dict) -> None:
-    """Write ``payload`` as JSON to ``path`` atomically: a temporary file beside it, then ``os.replace``."""
+    """Write ``payload`` as JSON to ``path`` atomically, with brdffit's own writer (``brdffit.report.write_json``)."""
+    from brdffit.report import write_json as write_atomically
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(payload, indent=2, ensure_ascii=False) + "\n"
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_atomically(payload, path, overwrite=True)
 
 
 class Run:

@@ -56,10 +56,11 @@ def main(argv=None) -> None:
         t_brdffit = best_of(lambda: brdffit.read_csv(path), args.repeat)
         t_numpy = best_of(lambda: np.loadtxt(path, delimiter=",", skiprows=1), args.repeat)
         # the cell-by-cell reader that reports file:line:column, used when a row is not valid (once)
-        from brdffit.io.csv import _read_lines
+        from brdffit.io.csv import _header, _read_lines
 
         lines = path.read_text(encoding="utf-8").splitlines()
-        t_lines = best_of(lambda: _read_lines(path, lines), 1)
+        start, header, _, _ = _header(path, lines)
+        t_lines = best_of(lambda: _read_lines(path, lines, start, header), 1)
     print(f"file                 {n:,} rows, {size_mb:.1f} MB")
     print(f"brdffit.read_csv     {t_brdffit:8.2f} s")
     print(f"numpy.loadtxt        {t_numpy:8.2f} s")

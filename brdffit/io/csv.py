@@ -77,28 +77,34 @@ def _check_header(path, line, columns):
     return seen
 
 
-def _read_lines(path, lines: list[str]):
-    """(table, columns, metadata), cell by cell: every error names ``file:line:column``."""
+def _header(path, lines: list[str]):
+    """(line number, header cells, checked columns, metadata) of the first row that is not a comment or blank.
+
+    ``#`` lines before it are metadata (``# key: value``) or comments; ``None`` when there is no such row.
+    """
     metadata: dict[str, Any] = {}
-    header: list[str] | None = None
-    columns: dict[str, int] = {}
-    rows: list[list[float]] = []
-    last_line = 0
     for number, raw in enumerate(lines, 1):
-        last_line = number
         line = raw.strip()
         if not line:
             continue
         if line.startswith("#"):
             match = _META.match(line)
-            if match and header is None:
+            if match:
                 metadata[match.group(1)] = _parse_meta(match.group(2))
             continue
-        cells = [cell.strip() for cell in line.split(",")]
-        if header is None:
-            header = cells
-            columns = _check_header(path, number, header)
+        header = [cell.strip() for cell in line.split(",")]
+        return number, header, _check_header(path, number, header), metadata
+    return None
+
+
+def _read_lines(path, lines: list[str], start: int, header: list[str]) -> np.ndarray:
+    """The rows after the header (line ``start``), cell by cell: every error names ``file:line:column``."""
+    rows: list[list[float]] = []
+    for number, raw in enumerate(lines[start:], start + 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
             continue
+        cells = [cell.strip() for cell in line.split(",")]
         if len(cells) != len(header):
             column = min(len(cells), len(header)) + 1
             raise MeasurementFileError(
@@ -123,56 +129,37 @@ def _read_lines(path, lines: list[str]):
                 raise MeasurementFileError(path, number, index, f"weight = {cell} must be ≥ 0")
             row.append(value)
         rows.append(row)
-
-    if header is None:
-        raise MeasurementFileError(path, max(last_line, 1), 0, "empty file: no header row")
     if not rows:
-        raise MeasurementFileError(path, last_line, 0, "no data rows after the header")
+        raise MeasurementFileError(path, len(lines), 0, "no data rows after the header")
+    return np.array(rows, dtype=np.float64)
 
-    return np.array(rows, dtype=np.float64), columns, metadata
 
-
-def _read_fast(path, lines: list[str]):
-    """(table, columns, metadata) with numpy's vectorised parser, or (None, None, None) if any row is not valid.
+def _read_fast(lines: list[str], start: int, header: list[str], columns: dict[str, int]) -> np.ndarray | None:
+    """The rows after the header with numpy's vectorised parser, or ``None`` if any row is not valid.
 
     The same rules as :func:`_read_lines`: comment and blank lines skipped,
-    ``#`` lines before the header are metadata, every cell a finite number,
-    θ in [0, 90], stderr > 0, weight ≥ 0.  Anything else is left to
-    ``_read_lines``, so every error message is the line-by-line reader's.
+    every cell a finite number, θ in [0, 90], stderr > 0, weight ≥ 0.
+    Anything else is left to ``_read_lines``, so every error message is the
+    line-by-line reader's.
     """
-    metadata: dict[str, Any] = {}
-    for number, raw in enumerate(lines, 1):
-        line = raw.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            match = _META.match(line)
-            if match:
-                metadata[match.group(1)] = _parse_meta(match.group(2))
-            continue
-        header = [cell.strip() for cell in line.split(",")]
-        columns = _check_header(path, number, header)
-        break
-    else:
-        return None, None, None
-    rows = [raw for raw in lines[number:] if raw.strip() and not raw.lstrip().startswith("#")]
+    rows = [raw for raw in lines[start:] if raw.strip() and not raw.lstrip().startswith("#")]
     if not rows:
-        return None, None, None
+        return None
     try:
         table = np.loadtxt(io.StringIO("\n".join(rows)), delimiter=",", comments=None, dtype=np.float64, ndmin=2)
     except ValueError:
-        return None, None, None
+        return None
     if table.shape != (len(rows), len(header)) or not np.all(np.isfinite(table)):
-        return None, None, None
+        return None
     for name, index in columns.items():
         column = table[:, index - 1]
         if name in ("theta_i", "theta_o") and np.any((column < 0.0) | (column > 90.0)):
-            return None, None, None
+            return None
         if name.startswith("stderr") and np.any(column <= 0):
-            return None, None, None
+            return None
         if name == "weight" and np.any(column < 0):
-            return None, None, None
-    return table, columns, metadata
+            return None
+    return table
 
 
 def read_csv(path) -> Measurements:
@@ -188,9 +175,13 @@ def read_csv(path) -> Measurements:
         raise MeasurementFileError(path, 0, 0, error.strerror or str(error)) from None
 
     lines = text.splitlines()
-    table, columns, metadata = _read_fast(path, lines)
+    found = _header(path, lines)
+    if found is None:
+        raise MeasurementFileError(path, max(len(lines), 1), 0, "empty file: no header row")
+    start, header, columns, metadata = found
+    table = _read_fast(lines, start, header, columns)
     if table is None:  # something in the rows is wrong: the line-by-line reader says where
-        table, columns, metadata = _read_lines(path, lines)
+        table = _read_lines(path, lines, start, header)
     column = lambda name: table[:, columns[name] - 1]  # noqa: E731
     rgb = "value" not in columns
     values = np.stack([column(c) for c in RGB_COLUMNS], axis=1) if rgb else column("value")

@@ -136,7 +136,7 @@ def test_instrument_reader_errors(tmp_path):
 
 def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
     """numpy's vectorised parse gives bit-identical arrays, columns and metadata to the cell-by-cell reader."""
-    from brdffit.io.csv import _read_fast, _read_lines
+    from brdffit.io.csv import _header, _read_fast, _read_lines
 
     n = 2000
     values = rng.lognormal(size=(n, 3)) * 10 ** rng.uniform(-8, 8, (n, 1))
@@ -149,9 +149,11 @@ def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
     text = f'# model: {{"name": "x"}}\n# a comment\n\ntheta_i, phi_i,theta_o,phi_o,r,g,b\n{rows}\n   \n# tail\n'
     path = tmp_path / "rgb.csv"
     path.write_text(text)
-    fast, slow = _read_fast(path, text.splitlines()), _read_lines(path, text.splitlines())
-    assert fast[0] is not None and np.array_equal(fast[0], slow[0]) and fast[1:] == slow[1:]
-    assert fast[2] == {"model": {"name": "x"}}
+    lines = text.splitlines()
+    start, header, columns, metadata = _header(path, lines)
+    fast, slow = _read_fast(lines, start, header, columns), _read_lines(path, lines, start, header)
+    assert fast is not None and np.array_equal(fast, slow)
+    assert metadata == {"model": {"name": "x"}}
 
 
 @pytest.mark.parametrize(
@@ -160,11 +162,12 @@ def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
 )
 def test_rows_the_fast_path_refuses_get_the_line_readers_error(tmp_path, row):
     """Any row numpy would read differently, or that breaks a rule, goes to the line-by-line reader's message."""
-    from brdffit.io.csv import _read_fast
+    from brdffit.io.csv import _header, _read_fast
 
     text = f"theta_i,phi_i,theta_o,phi_o,value\n30,0,30,180,1\n{row}\n"
     path = tmp_path / "bad.csv"
     path.write_text(text)
-    assert _read_fast(path, text.splitlines()) == (None, None, None)
+    start, header, columns, _ = _header(path, text.splitlines())
+    assert _read_fast(text.splitlines(), start, header, columns) is None
     with pytest.raises(MeasurementFileError, match=r"bad\.csv:3:\d"):
         brdffit.read_csv(path)
