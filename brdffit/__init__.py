@@ -10,39 +10,79 @@ packages of small private modules (file → ``Measurements`` →
 (see ``brdffit/_numerics.py``).
 """
 
-from importlib.metadata import PackageNotFoundError, version
+import importlib
 
-try:
-    __version__ = version("brdffit")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.0.0+unknown"
+# Names are imported on first use (PEP 562), so that ``import brdffit`` and
+# the commands that need no JAX (``brdffit models``, ``show``, ``convert``,
+# ``--help``) start without importing it: each name maps to the module that
+# defines it.
+_SUBMODULES = ("conventions", "geometry", "models", "report")
+_LOCATIONS = {
+    "seed": ".models",
+    "Measurements": ".data",
+    "use_cpu_cores": ".devices",
+    **dict.fromkeys(
+        (
+            "brdf_cos_to_brdf",
+            "brdf_to_brdf_cos",
+            "brdf_to_reflectance_factor",
+            "directional_albedo",
+            "evaluate",
+            "reflectance_factor_to_brdf",
+        ),
+        "._evaluate",
+    ),
+    **dict.fromkeys(
+        (
+            "BatchResult",
+            "BatchStatus",
+            "Problems",
+            "fit_batch",
+            "problems_from_arrays",
+            "problems_from_measurements",
+        ),
+        ".batch",
+    ),
+    **dict.fromkeys(
+        (
+            "LOSSES",
+            "Comparison",
+            "ConvergenceError",
+            "FitError",
+            "FitResult",
+            "LeastSquaresResult",
+            "compare",
+            "fit",
+            "least_squares",
+        ),
+        ".fitting",
+    ),
+    **dict.fromkeys(("MeasurementFileError", "read_csv", "read_instrument", "write_csv"), ".io"),
+    **dict.fromkeys(("Posterior", "Prior", "posterior"), ".sampling"),
+}
 
-from . import conventions, geometry, models, report
-from ._evaluate import (
-    brdf_cos_to_brdf,
-    brdf_to_brdf_cos,
-    brdf_to_reflectance_factor,
-    directional_albedo,
-    evaluate,
-    reflectance_factor_to_brdf,
-)
-from .batch import BatchResult, BatchStatus, Problems, fit_batch, problems_from_arrays, problems_from_measurements
-from .data import Measurements
-from .devices import use_cpu_cores
-from .fitting import (
-    LOSSES,
-    Comparison,
-    ConvergenceError,
-    FitError,
-    FitResult,
-    LeastSquaresResult,
-    compare,
-    fit,
-    least_squares,
-)
-from .io import MeasurementFileError, read_csv, read_instrument, write_csv
-from .models import seed
-from .sampling import Posterior, Prior, posterior
+
+def __getattr__(name: str):
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("brdffit")
+        except PackageNotFoundError:  # running from a source tree
+            value = "0.0.0+unknown"
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    elif name in _LOCATIONS:
+        value = getattr(importlib.import_module(_LOCATIONS[name], __name__), name)
+    else:
+        raise AttributeError(f"module 'brdffit' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "__version__",

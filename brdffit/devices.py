@@ -12,13 +12,15 @@ first operation; the ``brdffit`` command line does it at start-up
 from __future__ import annotations
 
 import os
+import sys
 import threading
 from contextlib import contextmanager
-
-import jax
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ._compat import jax_backends_started
+
+if TYPE_CHECKING:
+    import jax
 
 
 def cpu_cores() -> int:
@@ -36,16 +38,41 @@ def use_cpu_cores(count: int | None = None) -> int:
     (the split cannot change then) or when the user set
     ``--xla_force_host_platform_device_count`` in ``XLA_FLAGS``.
     """
-    count = cpu_cores() if count is None else int(count)
-    if count < 1:
-        raise ValueError(f"the CPU device count must be ≥ 1, not {count}")
+    import jax
+
+    count = _checked(count)
     if not jax_backends_started() and "device_count" not in os.environ.get("XLA_FLAGS", ""):
         jax.config.update("jax_num_cpu_devices", count)
     return len(jax.devices("cpu"))
 
 
+def request_cpu_cores(count: int | None = None) -> None:
+    """``use_cpu_cores`` for a process that may never import JAX (the command line).
+
+    Before JAX is imported this sets ``JAX_NUM_CPU_DEVICES``, the environment
+    form of ``jax_num_cpu_devices`` that JAX reads when it is imported, so a
+    command that needs no JAX does not import it; afterwards it is
+    ``use_cpu_cores``.  A value the user set in the environment is kept.
+    """
+    count = _checked(count)
+    if "jax" in sys.modules:
+        use_cpu_cores(count)
+    elif "device_count" not in os.environ.get("XLA_FLAGS", ""):
+        os.environ.setdefault("JAX_NUM_CPU_DEVICES", str(count))
+
+
+def _checked(count: int | None) -> int:
+    count = cpu_cores() if count is None else int(count)
+    if count < 1:
+        raise ValueError(f"the CPU device count must be ≥ 1, not {count}")
+    return count
+
+
 def mesh(axis: str) -> jax.sharding.Mesh | None:
     """A one-dimensional mesh named ``axis`` over every device of the default backend; ``None`` for one device."""
+    import jax
+    import numpy as np
+
     devices = jax.devices()
     return None if len(devices) == 1 else jax.sharding.Mesh(np.array(devices), (axis,))
 
@@ -95,6 +122,8 @@ def one_core(enabled: bool = True):
     process's original one.  It does nothing when ``enabled`` is false, off
     Linux, on a GPU backend, or where the affinity cannot be set.
     """
+    import jax
+
     if (
         not enabled
         or os.environ.get("BRDFFIT_ONE_CORE", "").strip() == "0"

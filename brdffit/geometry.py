@@ -12,7 +12,32 @@ Conventions (used by the CLI, the files and the Python API alike):
 from __future__ import annotations
 
 import jax.numpy as jnp
-import numpy as np
+
+# the numpy helpers (no JAX dispatch), for the readers and the data model
+from ._angles import (
+    directions_from_degrees,
+    half_angle_degrees,
+    half_difference,
+    separation_degrees,
+    unit_vectors_degrees,
+)
+
+__all__ = [
+    "direction",
+    "spherical_angles",
+    "dot",
+    "safe_norm",
+    "normalize",
+    "half_vector",
+    "reflect",
+    "rusinkiewicz_to_directions",
+    "directions_to_rusinkiewicz",
+    "unit_vectors_degrees",
+    "directions_from_degrees",
+    "half_angle_degrees",
+    "separation_degrees",
+    "half_difference",
+]
 
 
 def direction(theta, phi):
@@ -98,53 +123,3 @@ def directions_to_rusinkiewicz(wi, wo):
     dz = -st * x + ct * z
     theta_d, phi_d = spherical_angles(jnp.stack([dx, y, dz], axis=-1))
     return theta_h, phi_h, theta_d, phi_d
-
-
-def unit_vectors_degrees(theta, phi) -> np.ndarray:
-    """Unit vectors (numpy, float64) for angles in degrees; no JAX dispatch."""
-    t, p = np.deg2rad(np.asarray(theta, float)), np.deg2rad(np.asarray(phi, float))
-    return np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=-1)
-
-
-def directions_from_degrees(theta_i, phi_i, theta_o, phi_o):
-    """(ωi, ωo) as float64 numpy arrays from angles in degrees (user-facing convention)."""
-    return unit_vectors_degrees(theta_i, phi_i), unit_vectors_degrees(theta_o, phi_o)
-
-
-def half_angle_degrees(wi, wo) -> np.ndarray:
-    """θh in degrees of numpy direction pairs (the angle between N and H)."""
-    h = np.asarray(wi) + np.asarray(wo)
-    norm = np.linalg.norm(h, axis=-1)
-    cos = np.divide(h[..., 2], norm, out=np.ones_like(norm), where=norm > 0)
-    return np.rad2deg(np.arccos(np.clip(cos, -1.0, 1.0)))
-
-
-def separation_degrees(theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
-    """Angle between ωi and ωo in degrees (0 at retro-reflection), from angles in degrees."""
-    cosine = np.sum(unit_vectors_degrees(theta_i, phi_i) * unit_vectors_degrees(theta_o, phi_o), axis=-1)
-    return np.rad2deg(np.arccos(np.clip(cosine, -1.0, 1.0)))
-
-
-def half_difference(wi: np.ndarray, wo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(x (..., 6), valid (...)) for direction pairs (numpy): x = (sin θh, 0, cos θh, d), valid = above the horizon.
-
-    d is ωi in the half-vector frame: rotated by −φh about N, then by −θh
-    about the binormal Y (Rusinkiewicz 1998; the NBRDF repository's
-    ``coords.io_to_hd``).
-    """
-    valid = (wi[..., 2] > 0) & (wo[..., 2] > 0)
-    h = wi + wo
-    norm = np.linalg.norm(h, axis=-1, keepdims=True)
-    h = np.where(norm > 0, h / np.where(norm > 0, norm, 1.0), np.array([0.0, 0.0, 1.0]))
-    sin_h = np.hypot(h[..., 0], h[..., 1])
-    cos_h = h[..., 2]
-    # cos φh, sin φh of the half vector (φh = 0 at the pole)
-    safe = np.where(sin_h > 0, sin_h, 1.0)
-    cp, sp = np.where(sin_h > 0, h[..., 0] / safe, 1.0), np.where(sin_h > 0, h[..., 1] / safe, 0.0)
-    x1 = cp * wi[..., 0] + sp * wi[..., 1]  # rotate by −φh about z
-    y1 = -sp * wi[..., 0] + cp * wi[..., 1]
-    z1 = wi[..., 2]
-    dx = cos_h * x1 - sin_h * z1  # rotate by −θh about y
-    dz = sin_h * x1 + cos_h * z1
-    x = np.stack([sin_h, np.zeros_like(sin_h), cos_h, dx, y1, dz], axis=-1)
-    return x, valid

@@ -63,9 +63,6 @@ class ParamSpec:
 #   (−∞, ∞)          p = u
 # Mixture weights use a softmax over K − 1 free logits (lobe 0's logit is 0).
 
-import jax.numpy as _jnp  # noqa: E402
-import numpy as _np  # noqa: E402
-
 
 def transform_for(spec: ParamSpec, lower: float, upper: float) -> str:
     """The name of the transform for a parameter with these (possibly user) bounds."""
@@ -78,12 +75,11 @@ def transform_for(spec: ParamSpec, lower: float, upper: float) -> str:
     return "logit" if lower == 0 else "log_logit"
 
 
-def _logit(x):
-    return _jnp.log(x) - _jnp.log1p(-x)
-
-
 def to_bounded(kind: str, u, lower: float, upper: float):
     """p from the unbounded coordinate u (jax-traceable)."""
+    # imported here, not at the top: ParamSpec and the model registry load without JAX
+    import jax.numpy as _jnp
+
     if kind == "identity":
         return u
     if kind == "log":
@@ -104,10 +100,10 @@ def to_unbounded(kind: str, p: float, lower: float, upper: float, margin: float 
         return float(p)
     if kind in ("log", "shifted_log"):
         offset = 0.0 if kind == "log" else lower
-        return float(_np.log(max(p - offset, margin * max(abs(p), 1.0))))
+        return math.log(max(p - offset, margin * max(abs(p), 1.0)))
     if kind == "logit":
         x = (p - lower) / (upper - lower)
     else:
         x = (math.log(p) - math.log(lower)) / (math.log(upper) - math.log(lower)) if p > 0 else 0.0
     x = min(max(x, margin), 1.0 - margin)
-    return float(_np.log(x) - _np.log1p(-x))
+    return math.log(x) - math.log1p(-x)

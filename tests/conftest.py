@@ -1,20 +1,43 @@
-"""Shared test set-up: float64, strict dtype promotion, quadrature helpers.
+"""Shared test set-up: float64, strict dtype promotion, one compilation cache per run, quadrature helpers.
 
 Tests turn on ``jax_enable_x64`` globally (the package itself only uses it
 locally, see ``test_numerics.py``).
+
+Compiled programs are shared across the run: the controlling process makes
+one empty cache folder per run (``BRDFFIT_CACHE_DIR``, inherited by the
+pytest-xdist workers and by every ``brdffit`` command the tests start), and
+each worker points JAX's persistent compilation cache at it.  A program
+compiled by one test, worker or CLI process is then loaded, not compiled
+again, by the next; every run still starts from an empty cache, out of
+``$HOME``, and removes it at the end.  ``BRDFFIT_CACHE_DIR=off`` in the
+environment runs without it.
 """
 
 import os
+import shutil
+import tempfile
 
 import jax
 import numpy as np
 import pytest
 
-# the CLI's persistent compilation cache stays out of the tests (and out of $HOME)
-os.environ.setdefault("BRDFFIT_CACHE_DIR", "off")
+_OWN_CACHE = None
+if "BRDFFIT_CACHE_DIR" not in os.environ and "PYTEST_XDIST_WORKER" not in os.environ:
+    _OWN_CACHE = tempfile.mkdtemp(prefix="brdffit-tests-cache-")
+    os.environ["BRDFFIT_CACHE_DIR"] = _OWN_CACHE
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
+if os.environ["BRDFFIT_CACHE_DIR"] != "off":
+    jax.config.update("jax_compilation_cache_dir", os.environ["BRDFFIT_CACHE_DIR"])
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+
+
+def pytest_unconfigure(config):
+    if _OWN_CACHE is not None:
+        shutil.rmtree(_OWN_CACHE, ignore_errors=True)
+
 
 import brdffit  # noqa: E402
 

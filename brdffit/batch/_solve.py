@@ -16,7 +16,7 @@ import optimistix as optx
 from .. import devices
 from .._compat import result_index
 from ..fitting._layout import Layout, residual_function, residuals_at
-from ..fitting._solver import levenberg_marquardt
+from ..fitting._lm import levenberg_marquardt
 from ._problems import Problems
 from ._sharding import over_devices
 

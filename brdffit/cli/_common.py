@@ -46,11 +46,11 @@ def configure_cpu_devices() -> None:
     """
     import os
 
-    from ..devices import use_cpu_cores
+    from ..devices import request_cpu_cores
 
     text = os.environ.get("BRDFFIT_CPU_DEVICES", "").strip()
     try:
-        use_cpu_cores(int(text) if text else None)
+        request_cpu_cores(int(text) if text else None)
     except ValueError:
         raise SystemExit(fail(f"BRDFFIT_CPU_DEVICES={text!r}: expected a whole number ≥ 1")) from None
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+NAME = "convert"
+HELP = "convert an instrument file into brdffit's CSV"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     from ..io import FORMATS
 
-    convert = commands.add_parser("convert", help="convert an instrument file into brdffit's CSV")
+    convert = commands.add_parser(NAME, help=HELP)
     convert.add_argument("input", help="instrument file")
     convert.add_argument("output", help="CSV to write")
     convert.add_argument(

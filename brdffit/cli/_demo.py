@@ -5,12 +5,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+NAME = "demo"
+HELP = "synthesize a two-lobe material, fit every model, write a report"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     demo = commands.add_parser(
-        "demo",
-        help="synthesize a two-lobe material, fit every model, write a report",
+        NAME,
+        help=HELP,
         description="The main job on built-in defaults (see the README).",
     )
     demo.add_argument("--out", default="brdffit-demo", help="report folder (default brdffit-demo)")

@@ -13,14 +13,17 @@ from pathlib import Path
 
 from .._caches import enable_compilation_cache
 
+NAME = "export"
+HELP = "export a fit (or SVBRDF maps) to Mitsuba 3, glTF 2.0 or MaterialX"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers."""
     from ..export import DISTRIBUTIONS, EXTENSIONS, TARGETS
 
     export = commands.add_parser(
-        "export",
-        help="export a fit (or SVBRDF maps) to Mitsuba 3, glTF 2.0 or MaterialX",
+        NAME,
+        help=HELP,
         description="Write a fitted material in a renderer's own terms, with the conversions used and the "
         "expected error (measured over the hemisphere) in the file's metadata and on the terminal. "
         "See docs/export.md.",

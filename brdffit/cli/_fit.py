@@ -6,6 +6,9 @@ import sys
 
 from ._common import check_output, fail, fit_arguments, read
 
+NAME = "fit"
+HELP = "fit a model (or several, ranked) to a measurement file"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
@@ -13,8 +16,8 @@ def add_parser(commands, config_defaults=None) -> None:
     from ..io import FORMATS
 
     fit = commands.add_parser(
-        "fit",
-        help="fit a model (or several, ranked) to a measurement file",
+        NAME,
+        help=HELP,
         description="Fit BRDF models by Levenberg–Marquardt. Prints an lmfit-style report; exit code 3 "
         "when the fit does not converge (the JSON is still written).",
     )

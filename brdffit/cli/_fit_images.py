@@ -7,6 +7,9 @@ from pathlib import Path
 
 from ._common import fail, key_values, option_value
 
+NAME = "fit-images"
+HELP = "fit every texel of an image stack; write parameter maps (EXR + PNG previews)"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
@@ -14,8 +17,8 @@ def add_parser(commands, config_defaults=None) -> None:
     from ..fitting import LOSSES
 
     images = commands.add_parser(
-        "fit-images",
-        help="fit every texel of an image stack; write parameter maps (EXR + PNG previews)",
+        NAME,
+        help=HELP,
         description="Fit a model to every texel of a stack of images of a flat sample (EXR, HDR, TIFF or PNG "
         "through OpenImageIO), each under its own light, as described by STACK.toml (see docs/batches.md). Writes "
         "DIR/params.exr (one named channel per parameter, NAME.stderr, status, reduced_chi2), DIR/maps.json "

@@ -18,20 +18,37 @@ from ._common import Parser, configure_cpu_devices, fail
 COMMANDS = (_models, _synth, _show, _fit, _posterior, _demo, _convert, _fit_images, _synth_images, _render, _export)
 
 
-def build_parser(config_defaults=None) -> argparse.ArgumentParser:
+def build_parser(config_defaults=None, only: str | None = None) -> argparse.ArgumentParser:
     """The argument parser; ``config_defaults[command]`` come from a ``--config`` file.
 
     Repeatable flags (``--param``, ``--option``, ``--noise``) append to the
-    config's entries, and later entries win.
+    config's entries, and later entries win.  With ``only`` (a command name)
+    the other commands are registered by name and help alone: their options
+    would import what they use (``fit``'s losses import the fitter, and with
+    it JAX), which a command that needs none of that should not pay.
     """
-    from .. import __version__
-
     parser = Parser(prog="brdffit", description="Fit microfacet BRDF models to gonioreflectometer data.")
-    parser.add_argument("--version", action="version", version=f"brdffit {__version__}")
+    parser.add_argument("--version", action=_Version, help="show the version and exit")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for command in COMMANDS:
-        command.add_parser(commands, config_defaults)
+        if only is None or command.NAME == only:
+            command.add_parser(commands, config_defaults)
+        else:
+            commands.add_parser(command.NAME, help=command.HELP)
     return parser
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for (``importlib.metadata``)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .. import __version__
+
+        print(f"brdffit {__version__}")
+        parser.exit()
 
 
 _CONFIG_KEYS = {
@@ -129,12 +146,13 @@ def main(argv=None) -> int:
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--config")
     known, _ = pre.parse_known_args(argv)
-    command = argv[0] if argv else None
+    names = {command.NAME for command in COMMANDS}
+    command = next((arg for arg in argv if arg in names), None)
     try:
         defaults = _config_defaults(known.config, command) if known.config and command in _CONFIG_KEYS else {}
     except ValueError as error:
         return fail(str(error))
-    parser = build_parser({command: defaults} if defaults else {})
+    parser = build_parser({command: defaults} if defaults else {}, only=command or "")
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help()
@@ -145,7 +163,7 @@ def main(argv=None) -> int:
         args.theta_i = [0, 20, 40, 60, 75] if args.design == "hemisphere" else [0, 15, 30, 45, 60, 75]
     if args.command == "posterior" and not args.model:
         return fail("brdffit posterior: give --model NAME (or model in the --config file)")
-    if args.command in ("fit", "demo", "synth", "show", "posterior", "fit-images", "synth-images", "render"):
+    if args.command in ("fit", "demo", "synth", "posterior", "fit-images", "synth-images", "render"):
         enable_compilation_cache()
     configure_cpu_devices()
     try:

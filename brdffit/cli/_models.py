@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+NAME = "models"
+HELP = "list the registered models, or describe one"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    models = commands.add_parser("models", help="list the registered models, or describe one")
+    models = commands.add_parser(NAME, help=HELP)
     models.add_argument("name", nargs="?", help="a model or mixture, e.g. ggx or beckmann+beckmann")
     models.set_defaults(run=run)
 

@@ -7,6 +7,9 @@ from pathlib import Path
 
 from ._common import check_output, fail, key_values, read
 
+NAME = "posterior"
+HELP = "sample the posterior (emcee) and write a report"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
@@ -14,8 +17,8 @@ def add_parser(commands, config_defaults=None) -> None:
     from ..sampling import LIKELIHOODS
 
     post = commands.add_parser(
-        "posterior",
-        help="sample the posterior (emcee) and write a report",
+        NAME,
+        help=HELP,
         description="Sample the posterior of a model with emcee (jitted JAX log-probability). Exit code 3 "
         "when the chain has not converged (shorter than 50 τ, or R̂ > 1.01).",
     )

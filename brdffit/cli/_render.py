@@ -6,12 +6,15 @@ from pathlib import Path
 
 from ._common import floats
 
+NAME = "render"
+HELP = "render a fitted BRDF on a sphere (FIT.json) or the sample's maps (MAPS_DIR)"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     render = commands.add_parser(
-        "render",
-        help="render a fitted BRDF on a sphere (FIT.json) or the sample's maps (MAPS_DIR)",
+        NAME,
+        help=HELP,
         description="A quick look: a sphere with the fitted BRDF, or the flat sample with its fitted maps, "
         "under one directional light. .exr is linear radiance, .png tone-mapped.",
     )

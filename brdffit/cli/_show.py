@@ -6,12 +6,15 @@ from pathlib import Path
 
 from ._common import read
 
+NAME = "show"
+HELP = "summarise a measurement file and plot its in-plane slices"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     from ..io import FORMATS
 
-    show = commands.add_parser("show", help="summarise a measurement file and plot its in-plane slices")
+    show = commands.add_parser(NAME, help=HELP)
     show.add_argument("file", help="measurement CSV (or an instrument file with --format)")
     show.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
     show.add_argument("--plot", help="PNG to write (default: FILE's name with .slices.png, here)")

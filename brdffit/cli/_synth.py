@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from ._common import floats, key_values
 
+NAME = "synth"
+HELP = "write synthetic measurements of a known BRDF"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     synth = commands.add_parser(
-        "synth",
-        help="write synthetic measurements of a known BRDF",
+        NAME,
+        help=HELP,
         description="Simulate a gonioreflectometer measuring a known model and write the CSV "
         "(truth, design, noise and seed are recorded in its header).",
     )

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+NAME = "synth-images"
+HELP = "render a synthetic image stack of known parameter maps (with noise)"
+
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     synth_images = commands.add_parser(
-        "synth-images",
-        help="render a synthetic image stack of known parameter maps (with noise)",
+        NAME,
+        help=HELP,
         description="Render a flat sample with known parameter maps (roughness ramps along x, kd along y, ks in "
         "checks) under N directional lights, seen by a point camera: writes the images, stack.toml and "
         "truth.exr into DIR.",

@@ -2,7 +2,10 @@
 
 ``least_squares`` is the generic, jitted, float64 entry point (the NIST StRD
 tests drive it directly); ``brdffit.fit`` builds BRDF residuals on top of
-it and solves many starts at once with ``vmap``.
+it and solves many starts at once with ``vmap``.  The solver itself
+(``_lm.py``: optimistix, lineax, equinox) is imported when a solve is first
+traced, so a process that runs a stored export of the solver (the CLI's
+cache, ``brdffit/_caches.py``) never imports it.
 """
 
 from __future__ import annotations
@@ -11,14 +14,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
-import equinox as eqx
 import jax
-import jax.flatten_util
 import jax.numpy as jnp
-import jax.scipy as jsp
-import lineax as lx
 import numpy as np
-import optimistix as optx
 
 from .._compat import result_index, result_messages, result_names
 from .._numerics import float64
@@ -29,90 +27,24 @@ DEFAULT_MAX_STEPS = 500
 
 
 def status_name(index: int) -> str:
-    """The name of an ``optimistix.RESULTS`` index (``"successful"``, ``"max_steps_reached"``, …)."""
+    """The name of an ``optimistix.RESULTS`` index (``"successful"``, ``"max_steps_reached"``, …).
+
+    Index 0 is ``"successful"`` (optimistix's first result, checked in
+    ``tests/unit/test_compat.py``): a converged fit needs no import of optimistix.
+    """
+    if index == 0:
+        return "successful"
     names = result_names()
     return names[index] if 0 <= index < len(names) else f"result_{index}"
 
 
 def status_message(index: int) -> str:
     """optimistix's human message for a result index ('' for success)."""
+    if index == 0:
+        return ""
     messages = result_messages()
     text = messages[index] if 0 <= index < len(messages) else ""
     return " ".join(text.split())
-
-
-def levenberg_marquardt(rtol: float, atol: float) -> optx.LevenbergMarquardt:
-    """optimistix's Levenberg–Marquardt as brdffit uses it.
-
-    - Cholesky on the normal equations (JᵀJ + λI, positive definite for λ > 0):
-      faster than QR on tall Jacobians, and it does not deadlock when
-      sharded over devices, as batched LAPACK QR did on two CPU devices.  It is
-      ``NormalCholesky``, which also runs inside ``shard_map``.
-    - A step that changes the loss only at rounding level is accepted (see
-      ``_RoundingTolerantTrustRegion``).
-    """
-    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=NormalCholesky())
-    return eqx.tree_at(lambda s: s.search, solver, _RoundingTolerantTrustRegion())
-
-
-class NormalCholesky(lx.AbstractLinearSolver):
-    """Least squares min ‖A x − b‖ by Cholesky on the normal equations AᵀA x = Aᵀb.
-
-    What ``lineax.Normal(lineax.Cholesky())`` computes, on the materialised
-    matrix A (LM's damped [J; √λ I], a few columns).  lineax's own wrapper
-    composes Aᵀ with A as operators and checks that their structures match;
-    inside ``jax.shard_map`` one structure carries the mesh's sharding and
-    the other does not, so the check fails ("Incompatible linear operator
-    structures").  Working on the matrix avoids it, and lets one compiled
-    LM program run on every device (``brdffit.fit_batch``).  Not
-    transposable: LM's solves are not differentiated.
-    """
-
-    def init(self, operator, options):
-        del options
-        matrix = lx.materialise(operator).as_matrix()
-        factor, _ = jsp.linalg.cho_factor(matrix.T @ matrix)
-        template = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), operator.in_structure())
-        return matrix, factor, template
-
-    def compute(self, state, vector, options):
-        del options
-        matrix, factor, template = state
-        flat, _ = jax.flatten_util.ravel_pytree(vector)  # the rows of as_matrix(), in the same order
-        solution = jsp.linalg.cho_solve((factor, False), matrix.T @ flat)
-        return jax.flatten_util.ravel_pytree(template)[1](solution), lx.RESULTS.successful, {}
-
-    def transpose(self, state, options):
-        raise NotImplementedError("NormalCholesky solves are not transposed (LM's steps are not differentiated)")
-
-    def conj(self, state, options):
-        raise NotImplementedError("NormalCholesky solves are real")
-
-    def assume_full_rank(self):
-        return True
-
-
-ROUNDING_EPS = 500  # |Δ Σr²| ≤ 500 ε Σr² is rounding noise (ε of the loss's dtype: 1.1e-13 in float64)
-
-
-class _RoundingTolerantTrustRegion(optx.ClassicalTrustRegion):
-    """optimistix's classical trust region, accepting steps whose loss change is rounding noise.
-
-    At a converged minimum the next Gauss–Newton step changes Σr² by ~1e-16
-    relative, up or down at random.  The classical rule rejects an increase,
-    shrinks the region by 4 and tries again, about 20 times, before the
-    step-size test can end the solve: in a vmapped batch those steps held
-    every problem of the chunk.  Accepting a step whose |Δ Σr²| ≤ 500 ε Σr²
-    lets the step-size test see the tiny step at once; real increases are
-    still rejected.
-    """
-
-    def step(self, first_step, y, y_eval, f_info, f_eval_info, state):
-        step_size, accept, result, new_state = super().step(first_step, y, y_eval, f_info, f_eval_info, state)
-        loss, loss_eval = f_info.as_min(), f_eval_info.as_min()
-        tie = jnp.abs(loss_eval - loss) <= ROUNDING_EPS * jnp.finfo(jnp.result_type(loss)).eps * jnp.abs(loss)
-        step_size = jnp.where(tie & ~accept, state.step_size, step_size)
-        return step_size, accept | tie, result, eqx.tree_at(lambda s: s.step_size, new_state, step_size)
 
 
 @partial(jax.jit, static_argnums=(0, 3, 4, 5))
@@ -121,6 +53,10 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
 
     Returns (solutions, result indices, step counts, costs Σ r²).
     """
+    import optimistix as optx
+
+    from ._lm import levenberg_marquardt
+
     solver = levenberg_marquardt(rtol, atol)
 
     def one(start):

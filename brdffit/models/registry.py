@@ -9,28 +9,16 @@ arrays (pytrees), so models are ``vmap``-able over parameters and directions.
 
 from __future__ import annotations
 
+import importlib
 import math
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import partial
-
-import jax
-import jax.numpy as jnp
-import numpy as np
-from jax.custom_derivatives import SymbolicZero
 
 from ..params import ParamSpec
-from .beckmann import beckmann_lobe
-from .cook_torrance import cook_torrance_lobe
-from .gaussian import gaussian_lobe
-from .ggx import ggx_aniso_lobe, ggx_lobe
-from .heidrich_seidel import heidrich_seidel_lobe
-from .phong import blinn_phong_lobe, phong_lobe
-from .ward import ward_lobe
+from ._constants import CHANNEL_NAMES, HORIZON  # noqa: F401 (HORIZON: re-exported, the documented name)
 
-CHANNEL_NAMES = ("r", "g", "b")
 MASKING = ("separable", "correlated")
-HORIZON = 1e-12
 
 
 @dataclass(frozen=True)
@@ -39,7 +27,7 @@ class LobeSpec:
 
     name: str
     params: tuple[ParamSpec, ...]
-    function: Callable
+    implementation: str  # "module:function" in brdffit.models, imported on first use
     formula: str
     normalisation: str
     source: str
@@ -51,6 +39,16 @@ class LobeSpec:
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
+
+    @property
+    def function(self) -> Callable:
+        """The lobe function ``S(wi, wo, *shape, **options)`` (JAX), imported when first asked for.
+
+        The registry itself imports no JAX, so ``brdffit models`` and the
+        readers start without it.
+        """
+        module, name = self.implementation.split(":")
+        return getattr(importlib.import_module(f".{module}", __package__), name)
 
     def roughness_key(self, value: float) -> float:
         """A number that grows with roughness (exponents grow with smoothness)."""
@@ -75,7 +73,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "phong",
             (_exponent("n", 50.0, "Phong exponent"),),
-            phong_lobe,
+            "phong:phong_lobe",
             "(n+2)/(2π) · max(0, R·V)^n,  R = 2(N·L)N − L",
             "∫ S cos θo dωo = 1 at normal incidence",
             "Phong 1975; normalisation Lewis 1994",
@@ -84,7 +82,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "blinn_phong",
             (_exponent("n", 50.0, "Blinn–Phong exponent"),),
-            blinn_phong_lobe,
+            "phong:blinn_phong_lobe",
             "(n+2)/(8π) · max(0, N·H)^n  = D_BP(H)/4",
             "∫ D (N·h) dω_h = 1; implicit G = (N·L)(N·V)",
             "Blinn 1977; Walter et al. 2007 eq. 30",
@@ -93,7 +91,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "gaussian",
             (_roughness("m", 0.2, "Gaussian width m (radians)", upper=1.0),),
-            gaussian_lobe,
+            "gaussian:gaussian_lobe",
             "exp(−(∠(N,H)/m)²) / (4 Z(m))",
             "∫ D (N·h) dω_h = 1, Z(m) by quadrature; implicit G",
             "Torrance & Sparrow 1967; the seed",
@@ -102,7 +100,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "beckmann",
             (_SIGMA,),
-            beckmann_lobe,
+            "beckmann:beckmann_lobe",
             "D_Beckmann(H; σ) G_Smith(L, V) / (4 (N·L)(N·V))",
             "∫ D (N·h) dω_h = 1; exact Smith Λ (erfc)",
             "Beckmann & Spizzichino 1963; Walter et al. 2007; Heitz 2014",
@@ -113,7 +111,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "ggx",
             (_ALPHA,),
-            ggx_lobe,
+            "ggx:ggx_lobe",
             "D_GGX(H; α) G_Smith(L, V) / (4 (N·L)(N·V))",
             "∫ D (N·h) dω_h = 1; exact Smith Λ",
             "Trowbridge & Reitz 1975; Walter et al. 2007",
@@ -127,7 +125,7 @@ LOBES: dict[str, LobeSpec] = {
                 _roughness("alpha_x", 0.2, "GGX roughness along X"),
                 _roughness("alpha_y", 0.2, "GGX roughness along Y"),
             ),
-            ggx_aniso_lobe,
+            "ggx:ggx_aniso_lobe",
             "D_GGX(H; αx, αy) G_Smith(L, V) / (4 (N·L)(N·V))",
             "∫ D (N·h) dω_h = 1; exact anisotropic Smith Λ",
             "Heitz 2014 eqs. 85–86; Burley 2012",
@@ -141,7 +139,7 @@ LOBES: dict[str, LobeSpec] = {
                 _roughness("alpha_x", 0.2, "Ward slope along X", upper=1.0),
                 _roughness("alpha_y", 0.2, "Ward slope along Y", upper=1.0),
             ),
-            ward_lobe,
+            "ward:ward_lobe",
             "exp(−((H·X/αx)² + (H·Y/αy)²)/(H·N)²) / (4π αx αy sqrt((N·L)(N·V)))",
             "Ward's: albedo → 1 at normal incidence as α → 0",
             "Ward 1992; Walter 2005 (PCG-05-06)",
@@ -150,7 +148,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "heidrich_seidel",
             (_exponent("s", 20.0, "shininess exponent"),),
-            heidrich_seidel_lobe,
+            "heidrich_seidel:heidrich_seidel_lobe",
             "(sqrt(1−(L·T)²) sqrt(1−(V·T)²) − (L·T)(V·T))^s if N·V, P·V, R·V > 0",
             "none (no closed form): ks carries the scale",
             "Heidrich & Seidel 1999",
@@ -160,7 +158,7 @@ LOBES: dict[str, LobeSpec] = {
         LobeSpec(
             "cook_torrance",
             (_SIGMA, ParamSpec("f0", 0.04, 0.0, 1.0, "fraction", "Fresnel reflectance at normal incidence")),
-            cook_torrance_lobe,
+            "cook_torrance:cook_torrance_lobe",
             "F_Schlick(V·H; f0) D_Beckmann(H; σ) G_V-cavity / (4 (N·L)(N·V))",
             "∫ D (N·h) dω_h = 1; seed's 1/π replaced by 1/4 (a factor π/4)",
             "Cook & Torrance 1982; Schlick 1994",
@@ -308,21 +306,15 @@ class Model:
                     out[f"{p}_{target}"] = params[f"{p}_{source}"]
         return out
 
-    # -- evaluation -----------------------------------------------------------
-    def specular(self, params: Mapping[str, jax.Array], wi: jax.Array, wo: jax.Array) -> jax.Array:
+    # -- evaluation (JAX, in ``_evaluation.py``) ------------------------------
+    def specular(self, params, wi, wo):
         """The lobe S(ωi, ωo) (mixtures: Σ w_k S_k), without the horizon test."""
-        options = dict(self.options)
-        total = 0.0
-        for index, lobe in enumerate(self.lobes):
-            shape = {p: params[self._suffix(p, index)] for p in lobe.param_names}
-            kwargs = {name: options.get(name, default) for name, default in lobe.options}
-            if "thread_phi" in kwargs:
-                kwargs["thread_phi"] = np.deg2rad(float(kwargs["thread_phi"]))
-            value = lobe.function(wi, wo, **shape, **kwargs)
-            total = total + (params[f"w_{index}"] * value if self.is_mixture else value)
-        return total
+        from ._evaluation import specular
 
-    def brdf(self, params: Mapping[str, jax.Array], wi: jax.Array, wo: jax.Array) -> jax.Array:
+        register_with_jax()
+        return specular(self, params, wi, wo)
+
+    def brdf(self, params, wi, wo):
         """f_r(ωi, ωo) in 1/sr: shape ``(...)``, or ``(..., 3)`` for RGB models.
 
         Zero, with zero (finite) gradients, when N·L ≤ 0 or N·V ≤ 0: the lobe is
@@ -330,10 +322,10 @@ class Model:
         below ``HORIZON`` = 1e-12 count as grazing: θ = 90° converted from
         degrees has cos θ = 6e-17, not 0.
         """
-        valid = (wi[..., 2] > HORIZON) & (wo[..., 2] > HORIZON)
-        up = jnp.array([0.0, 0.0, 1.0], dtype=wi.dtype)
-        lobe = self.specular(params, jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up))
-        return self._combine(params, lobe, valid)
+        from ._evaluation import brdf
+
+        register_with_jax()
+        return brdf(self, params, wi, wo)
 
     @property
     def shape_names(self) -> tuple[str, ...]:
@@ -341,7 +333,7 @@ class Model:
         amplitudes = {p.name for p in _albedo_specs(self.channels)}
         return tuple(n for n in self.param_names if n not in amplitudes)
 
-    def brdf_for_fitting(self, params: Mapping[str, jax.Array], wi: jax.Array, wo: jax.Array) -> jax.Array:
+    def brdf_for_fitting(self, params, wi, wo):
         """``brdf``'s values, with a cheaper derivative in the parameters (not in the directions).
 
         f = kd/π + ks·S(shape), and S does not depend on kd, ks.  A Jacobian
@@ -352,61 +344,28 @@ class Model:
         3-parameter Beckmann fit that halves the cost of a step.  Derivatives
         in the directions are still exact (the rule falls back to a full JVP when they carry tangents).
         """
-        valid = (wi[..., 2] > HORIZON) & (wo[..., 2] > HORIZON)
-        up = jnp.array([0.0, 0.0, 1.0], dtype=wi.dtype)
-        safe_i, safe_o = jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up)
-        shape = tuple(jnp.asarray(params[n], wi.dtype) for n in self.shape_names)
-        return self._combine(params, _fitting_lobe(self, shape, safe_i, safe_o), valid)
+        from ._evaluation import brdf_for_fitting
 
-    def _combine(self, params, lobe, valid):
-        """kd/π + ks · lobe, zero where ``valid`` is false (per channel for RGB)."""
-        if self.channels == 1:
-            value = params["kd"] / jnp.pi + params["ks"] * lobe
-            return jnp.where(valid, value, 0.0)
-        kd = jnp.stack([jnp.asarray(params[f"kd_{c}"]) for c in CHANNEL_NAMES], axis=-1)
-        ks = jnp.stack([jnp.asarray(params[f"ks_{c}"]) for c in CHANNEL_NAMES], axis=-1)
-        value = kd / jnp.pi + ks * lobe[..., None]
-        return jnp.where(valid[..., None], value, 0.0)
+        register_with_jax()
+        return brdf_for_fitting(self, params, wi, wo)
 
 
-def _lobe_of(model: Model, shape, wi, wo):
-    return model.specular(dict(zip(model.shape_names, shape)), wi, wo)
+_REGISTERED = []
 
 
-@partial(jax.custom_jvp, nondiff_argnums=(0,))
-def _fitting_lobe(model: Model, shape, wi, wo):
-    """S(shape; ωi, ωo) with the derivative rule of ``Model.brdf_for_fitting``."""
-    return _lobe_of(model, shape, wi, wo)
+def register_with_jax() -> None:
+    """Make ``Model`` a static pytree node, so a model can be closed over or passed to ``jax.jit``.
 
+    Done when JAX is first used with a model (``_evaluation.py``, ``get``
+    once JAX is imported), not at import, so the registry loads without JAX.
+    """
+    if _REGISTERED:
+        return
+    import jax
 
-def _fitting_lobe_jvp(model, primals, tangents):
-    shape, wi, wo = primals
-    shape_dot, wi_dot, wo_dot = tangents
-    if not (isinstance(wi_dot, SymbolicZero) and isinstance(wo_dot, SymbolicZero)):
-        # directions are differentiated: the general forward-mode derivative
-        dense = tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(primals, tangents))
-        dense = (
-            tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(shape, shape_dot)),
-            *dense[1:],
-        )
-        return jax.jvp(partial(_lobe_of, model), primals, dense)
-    # ∂S/∂shape_k for every k at once (the directions are constants here), then applied to the tangent
-    basis = jnp.eye(len(shape), dtype=wi.dtype)
-    value, partials = jax.vmap(
-        lambda t: jax.jvp(lambda s: _lobe_of(model, s, wi, wo), (shape,), (tuple(t),)), out_axes=(None, 0)
-    )(basis)
-    tangent = jnp.zeros_like(value)
-    for k, t in enumerate(shape_dot):
-        if not isinstance(t, SymbolicZero):
-            tangent = tangent + partials[k] * t
-    return value, tangent
-
-
-_fitting_lobe.defjvp(_fitting_lobe_jvp, symbolic_zeros=True)
-
-
-if hasattr(jax.tree_util, "register_static"):
-    jax.tree_util.register_static(Model)
+    if hasattr(jax.tree_util, "register_static"):
+        jax.tree_util.register_static(Model)
+    _REGISTERED.append(Model)
 
 
 def names() -> tuple[str, ...]:
@@ -444,4 +403,6 @@ def get(name: str, *, channels: int = 1, **options) -> Model:
             raise ValueError(f"option {key}={value!r} is not one of {', '.join(allowed)}")
         if allowed is None:
             options[key] = float(value)
+    if "jax" in sys.modules:  # a caller that uses JAX may pass the model to jax.jit
+        register_with_jax()
     return Model(lobes, channels, tuple(sorted(options.items())))

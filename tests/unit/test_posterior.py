@@ -204,7 +204,7 @@ SHARDED = textwrap.dedent("""
     import sys
     import jax, numpy as np
     import brdffit, data_synth
-    module = sys.modules["brdffit.sampling._logprob"]
+    import brdffit.sampling._logprob as module
     module.SHARD_WALKERS_ON_CPU = True  # the multi-GPU path, on two CPU devices
     module.CONSTANT_DATA_FROM = int(sys.argv[3])  # 0: the data as constants of the program
     original = module.walker_log_probability

@@ -1,0 +1,95 @@
+"""Evaluating a ``Model`` in JAX: the lobe sum, the horizon test, kd/π + ks·S, and the fitter's derivative rule.
+
+``registry.Model``'s ``specular``, ``brdf`` and ``brdf_for_fitting`` call
+these (``model`` is that ``Model``); they live apart so that the registry
+(names, parameters, formulas) loads without JAX.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.custom_derivatives import SymbolicZero
+
+from ._constants import CHANNEL_NAMES, HORIZON
+
+
+def specular(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
+    """The lobe S(ωi, ωo) (mixtures: Σ w_k S_k), without the horizon test."""
+    options = dict(model.options)
+    total = 0.0
+    for index, lobe in enumerate(model.lobes):
+        shape = {p: params[model._suffix(p, index)] for p in lobe.param_names}
+        kwargs = {name: options.get(name, default) for name, default in lobe.options}
+        if "thread_phi" in kwargs:
+            kwargs["thread_phi"] = np.deg2rad(float(kwargs["thread_phi"]))
+        value = lobe.function(wi, wo, **shape, **kwargs)
+        total = total + (params[f"w_{index}"] * value if model.is_mixture else value)
+    return total
+
+
+def brdf(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
+    """f_r(ωi, ωo): zero (with finite gradients) below the horizon, by a double ``where``."""
+    valid = (wi[..., 2] > HORIZON) & (wo[..., 2] > HORIZON)
+    up = jnp.array([0.0, 0.0, 1.0], dtype=wi.dtype)
+    lobe = specular(model, params, jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up))
+    return _combine(model, params, lobe, valid)
+
+
+def brdf_for_fitting(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
+    """``brdf``'s values with ∂S/∂shape computed once per call (see ``Model.brdf_for_fitting``)."""
+    valid = (wi[..., 2] > HORIZON) & (wo[..., 2] > HORIZON)
+    up = jnp.array([0.0, 0.0, 1.0], dtype=wi.dtype)
+    safe_i, safe_o = jnp.where(valid[..., None], wi, up), jnp.where(valid[..., None], wo, up)
+    shape = tuple(jnp.asarray(params[n], wi.dtype) for n in model.shape_names)
+    return _combine(model, params, _fitting_lobe(model, shape, safe_i, safe_o), valid)
+
+
+def _combine(model, params, lobe, valid):
+    """kd/π + ks · lobe, zero where ``valid`` is false (per channel for RGB)."""
+    if model.channels == 1:
+        value = params["kd"] / jnp.pi + params["ks"] * lobe
+        return jnp.where(valid, value, 0.0)
+    kd = jnp.stack([jnp.asarray(params[f"kd_{c}"]) for c in CHANNEL_NAMES], axis=-1)
+    ks = jnp.stack([jnp.asarray(params[f"ks_{c}"]) for c in CHANNEL_NAMES], axis=-1)
+    value = kd / jnp.pi + ks * lobe[..., None]
+    return jnp.where(valid[..., None], value, 0.0)
+
+
+def _lobe_of(model, shape, wi, wo):
+    return specular(model, dict(zip(model.shape_names, shape)), wi, wo)
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _fitting_lobe(model, shape, wi, wo):
+    """S(shape; ωi, ωo) with the derivative rule of ``Model.brdf_for_fitting``."""
+    return _lobe_of(model, shape, wi, wo)
+
+
+def _fitting_lobe_jvp(model, primals, tangents):
+    shape, wi, wo = primals
+    shape_dot, wi_dot, wo_dot = tangents
+    if not (isinstance(wi_dot, SymbolicZero) and isinstance(wo_dot, SymbolicZero)):
+        # directions are differentiated: the general forward-mode derivative
+        dense = tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(primals, tangents))
+        dense = (
+            tuple(jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t for p, t in zip(shape, shape_dot)),
+            *dense[1:],
+        )
+        return jax.jvp(partial(_lobe_of, model), primals, dense)
+    # ∂S/∂shape_k for every k at once (the directions are constants here), then applied to the tangent
+    basis = jnp.eye(len(shape), dtype=wi.dtype)
+    value, partials = jax.vmap(
+        lambda t: jax.jvp(lambda s: _lobe_of(model, s, wi, wo), (shape,), (tuple(t),)), out_axes=(None, 0)
+    )(basis)
+    tangent = jnp.zeros_like(value)
+    for k, t in enumerate(shape_dot):
+        if not isinstance(t, SymbolicZero):
+            tangent = tangent + partials[k] * t
+    return value, tangent
+
+
+_fitting_lobe.defjvp(_fitting_lobe_jvp, symbolic_zeros=True)
