@@ -3,22 +3,30 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-from .geometry import directions_from_degrees, half_angle_degrees
+from ._angles import directions_from_degrees, half_angle_degrees
 
 ANGLE_COLUMNS = ("theta_i", "phi_i", "theta_o", "phi_o")
 RGB_COLUMNS = ("r", "g", "b")
 
 
+# set by Measurements._adopt: the float64 arrays passed are a reader's own, kept rather than copied
+_ADOPT: ContextVar[bool] = ContextVar("brdffit_measurements_adopt", default=False)
+
+
 def _frozen(array) -> np.ndarray | None:
     if array is None:
         return None
-    array = np.array(array, dtype=np.float64)
+    if _ADOPT.get() and type(array) is np.ndarray and array.dtype == np.float64:
+        array = array.view()  # no copy; made read-only below (a view of a read-only array stays so)
+    else:
+        array = np.array(array, dtype=np.float64)
     array.setflags(write=False)
     return array
 
@@ -60,6 +68,16 @@ class Measurements:
             raise ValueError(f"weight must have shape ({n},)")
         object.__setattr__(self, "metadata", dict(self.metadata))
 
+    @classmethod
+    def _adopt(cls, *args, **kwargs) -> Measurements:
+        """The constructor, for a reader whose float64 arrays nothing else holds: they are kept as
+        read-only views rather than copied (a reader's peak memory is then its arrays once, not twice)."""
+        token = _ADOPT.set(True)
+        try:
+            return cls(*args, **kwargs)
+        finally:
+            _ADOPT.reset(token)
+
     def __len__(self) -> int:
         return self.theta_i.shape[0]
 
@@ -90,9 +108,20 @@ class Measurements:
 
     def in_plane(self, tolerance: float = 1e-6) -> np.ndarray:
         """Mask of samples whose ωi, ωo and N share a plane (Δφ ≡ 0 or 180°, or θ = 0)."""
-        delta = np.mod(self.phi_o - self.phi_i, 360.0)
-        coplanar = np.minimum(np.minimum(delta, np.abs(delta - 180.0)), 360.0 - delta) < tolerance
-        return coplanar | (self.theta_i < tolerance) | (self.theta_o < tolerance)
+        # min(δ, |δ − 180°|, 360° − δ) < tolerance with δ = (φo − φi) mod 360°, in two arrays of n
+        delta = np.subtract(self.phi_o, self.phi_i)
+        np.mod(delta, 360.0, out=delta)
+        gap = np.subtract(delta, 180.0)
+        np.abs(gap, out=gap)
+        np.minimum(delta, gap, out=gap)
+        np.subtract(360.0, delta, out=delta)
+        np.minimum(gap, delta, out=gap)
+        del delta
+        coplanar = gap < tolerance
+        del gap
+        coplanar |= self.theta_i < tolerance
+        coplanar |= self.theta_o < tolerance
+        return coplanar
 
     def signed_theta_o(self) -> np.ndarray:
         """θo signed positive on the specular side (φo = φi + 180°), for in-plane plots."""
@@ -104,7 +133,8 @@ class Measurements:
         """The samples where ``mask`` is true (metadata and source kept)."""
         mask = np.asarray(mask)
         pick = lambda a: None if a is None else a[mask]  # noqa: E731
-        return Measurements(
+        # the picked arrays are new (or views of these read-only ones): kept, not copied again
+        return Measurements._adopt(
             self.theta_i[mask],
             self.phi_i[mask],
             self.theta_o[mask],
