@@ -14,10 +14,10 @@ Every error names ``file:line:column``.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import re
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -134,22 +134,12 @@ def _read_lines(path, lines: list[str], start: int, header: list[str]) -> np.nda
     return np.array(rows, dtype=np.float64)
 
 
-def _read_fast(lines: list[str], start: int, header: list[str], columns: dict[str, int]) -> np.ndarray | None:
-    """The rows after the header with numpy's vectorised parser, or ``None`` if any row is not valid.
+def _checked(table: np.ndarray, header: list[str], columns: dict[str, int]) -> np.ndarray | None:
+    """``table`` if every cell keeps the rules of :func:`_read_lines`, else ``None``.
 
-    The same rules as :func:`_read_lines`: comment and blank lines skipped,
-    every cell a finite number, θ in [0, 90], stderr > 0, weight ≥ 0.
-    Anything else is left to ``_read_lines``, so every error message is the
-    line-by-line reader's.
+    Every cell a finite number, θ in [0, 90], stderr > 0, weight ≥ 0.
     """
-    rows = [raw for raw in lines[start:] if raw.strip() and not raw.lstrip().startswith("#")]
-    if not rows:
-        return None
-    try:
-        table = np.loadtxt(io.StringIO("\n".join(rows)), delimiter=",", comments=None, dtype=np.float64, ndmin=2)
-    except ValueError:
-        return None
-    if table.shape != (len(rows), len(header)) or not np.all(np.isfinite(table)):
+    if table.ndim != 2 or table.shape[0] == 0 or table.shape[1] != len(header) or not np.all(np.isfinite(table)):
         return None
     for name, index in columns.items():
         column = table[:, index - 1]
@@ -162,9 +152,44 @@ def _read_fast(lines: list[str], start: int, header: list[str], columns: dict[st
     return table
 
 
-def read_csv(path) -> Measurements:
-    """Read and validate a measurement CSV file (see the module docstring)."""
-    path = Path(path)
+def _read_fast(path: Path):
+    """(header line, header, columns, metadata, rows) read with numpy's parser, streaming; ``None`` on anything odd.
+
+    Only the lines up to the header are read as text; numpy then parses the
+    rows from the file itself, so the file's text is never held whole.  A
+    file this path does not take as it is — a comment or blank line among
+    the rows, a cell that breaks a rule, text that is not UTF-8, a line
+    break other than ``\\n``, ``\\r\\n`` or ``\\r`` — gives ``None``, and
+    :func:`read_csv` reads it line by line, so every error message is the
+    line-by-line reader's.
+    """
+    try:
+        lines: list[str] = []
+        with open(path, encoding="utf-8") as stream:
+            for raw in stream:
+                line = raw.rstrip("\n")
+                if len(line.splitlines()) > 1:  # a break str.splitlines sees and the file's lines do not
+                    return None
+                lines.append(line)
+                if line.strip() and not line.lstrip().startswith("#"):
+                    break
+        found = _header(path, lines)
+        if found is None:
+            return None
+        start, header, columns, metadata = found
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numpy warns of a file with no rows: the line reader says so
+            table = np.loadtxt(
+                path, delimiter=",", comments=None, skiprows=start, dtype=np.float64, ndmin=2, encoding="utf-8"
+            )
+    except (OSError, ValueError, UnicodeDecodeError):  # MeasurementFileError too: the full reader repeats it
+        return None
+    table = _checked(table, header, columns)
+    return None if table is None else (start, header, columns, metadata, table)
+
+
+def _read_text(path: Path):
+    """(header line, header, columns, metadata, rows) from the whole text, line by line: every error names its place."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -173,23 +198,31 @@ def read_csv(path) -> Measurements:
         raise MeasurementFileError(path, 1, 0, f"not a UTF-8 text file ({error.reason})") from None
     except OSError as error:
         raise MeasurementFileError(path, 0, 0, error.strerror or str(error)) from None
-
     lines = text.splitlines()
     found = _header(path, lines)
     if found is None:
         raise MeasurementFileError(path, max(len(lines), 1), 0, "empty file: no header row")
     start, header, columns, metadata = found
-    table = _read_fast(lines, start, header, columns)
-    if table is None:  # something in the rows is wrong: the line-by-line reader says where
-        table = _read_lines(path, lines, start, header)
-    column = lambda name: table[:, columns[name] - 1]  # noqa: E731
+    return start, header, columns, metadata, _read_lines(path, lines, start, header)
+
+
+def read_csv(path) -> Measurements:
+    """Read and validate a measurement CSV file (see the module docstring)."""
+    path = Path(path)
+    fast = _read_fast(path)
+    if fast is not None:
+        start, header, columns, metadata, table = fast
+    else:  # something in the file is wrong or unusual: the line-by-line reader reads it, or says where
+        start, header, columns, metadata, table = _read_text(path)
+    table = np.ascontiguousarray(table.T)  # one contiguous row per column, kept by Measurements as it is
+    column = lambda name: table[columns[name] - 1]  # noqa: E731
     rgb = "value" not in columns
     values = np.stack([column(c) for c in RGB_COLUMNS], axis=1) if rgb else column("value")
     if rgb:
         stderr = np.stack([column(f"stderr_{c}") for c in RGB_COLUMNS], axis=1) if "stderr_r" in columns else None
     else:
         stderr = column("stderr") if "stderr" in columns else None
-    return Measurements(
+    return Measurements._adopt(
         column("theta_i"),
         column("phi_i"),
         column("theta_o"),

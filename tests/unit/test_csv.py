@@ -146,14 +146,21 @@ def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
             [rng.uniform(0, 90, n), rng.uniform(0, 360, n), rng.uniform(0, 90, n), rng.uniform(-180, 180, n), values]
         )
     )
-    text = f'# model: {{"name": "x"}}\n# a comment\n\ntheta_i, phi_i,theta_o,phi_o,r,g,b\n{rows}\n   \n# tail\n'
+    text = f'# model: {{"name": "x"}}\n# a comment\n\ntheta_i, phi_i,theta_o,phi_o,r,g,b\n{rows}\n'
     path = tmp_path / "rgb.csv"
     path.write_text(text)
     lines = text.splitlines()
-    start, header, columns, metadata = _header(path, lines)
-    fast, slow = _read_fast(lines, start, header, columns), _read_lines(path, lines, start, header)
-    assert fast is not None and np.array_equal(fast, slow)
+    fast = _read_fast(path)
+    assert fast is not None
+    start, header, columns, metadata, table = fast
+    assert (start, header, columns, metadata) == _header(path, lines)
+    assert np.array_equal(table, _read_lines(path, lines, start, header))
     assert metadata == {"model": {"name": "x"}}
+    # a blank line and a comment among the rows: the line-by-line reader, with the same result
+    odd = tmp_path / "odd.csv"
+    odd.write_text(text + "   \n# tail\n")
+    assert _read_fast(odd) is None
+    np.testing.assert_array_equal(brdffit.read_csv(odd).values, brdffit.read_csv(path).values)
 
 
 @pytest.mark.parametrize(
@@ -162,12 +169,11 @@ def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
 )
 def test_rows_the_fast_path_refuses_get_the_line_readers_error(tmp_path, row):
     """Any row numpy would read differently, or that breaks a rule, goes to the line-by-line reader's message."""
-    from brdffit.io.csv import _header, _read_fast
+    from brdffit.io.csv import _read_fast
 
     text = f"theta_i,phi_i,theta_o,phi_o,value\n30,0,30,180,1\n{row}\n"
     path = tmp_path / "bad.csv"
     path.write_text(text)
-    start, header, columns, _ = _header(path, text.splitlines())
-    assert _read_fast(text.splitlines(), start, header, columns) is None
+    assert _read_fast(path) is None
     with pytest.raises(MeasurementFileError, match=r"bad\.csv:3:\d"):
         brdffit.read_csv(path)
