@@ -11,6 +11,7 @@ packages of small private modules (file → ``Measurements`` →
 """
 
 import importlib
+from typing import TYPE_CHECKING
 
 # Names are imported on first use (PEP 562), so that ``import brdffit`` and
 # the commands that need no JAX (``brdffit models``, ``show``, ``convert``,
@@ -60,6 +61,35 @@ _LOCATIONS = {
     **dict.fromkeys(("MeasurementFileError", "read_csv", "read_instrument", "write_csv"), ".io"),
     **dict.fromkeys(("Posterior", "Prior", "posterior"), ".sampling"),
 }
+
+
+if TYPE_CHECKING:  # the same names for type checkers and the API pages (static analysis)
+    from . import conventions, geometry, models, report
+    from ._evaluate import (
+        brdf_cos_to_brdf,
+        brdf_to_brdf_cos,
+        brdf_to_reflectance_factor,
+        directional_albedo,
+        evaluate,
+        reflectance_factor_to_brdf,
+    )
+    from .batch import BatchResult, BatchStatus, Problems, fit_batch, problems_from_arrays, problems_from_measurements
+    from .data import Measurements
+    from .devices import use_cpu_cores
+    from .fitting import (
+        LOSSES,
+        Comparison,
+        ConvergenceError,
+        FitError,
+        FitResult,
+        LeastSquaresResult,
+        compare,
+        fit,
+        least_squares,
+    )
+    from .io import MeasurementFileError, read_csv, read_instrument, write_csv
+    from .models import seed
+    from .sampling import Posterior, Prior, posterior
 
 
 def __getattr__(name: str):

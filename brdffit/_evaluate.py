@@ -41,6 +41,29 @@ def evaluate(model: Model | str, params: Mapping[str, float], theta_i, phi_i, th
     return np.asarray(_brdf(model, values, wi, wo))
 
 
+@partial(jax.jit, static_argnums=0)
+def _brdf_over_draws(model: Model, params, wi, wo):
+    return jax.vmap(lambda p: model.brdf(p, wi, wo))(params)
+
+
+@float64
+def evaluate_draws(model: Model, draws: Mapping[str, np.ndarray], theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
+    """``evaluate`` at D parameter sets in one call: ``draws`` maps names to (D,) arrays; returns (D, …).
+
+    For posterior draws, which lie inside the parameters' support: unlike
+    ``evaluate`` it does not check each set.  A parameter left out takes its
+    default, and a mixture's last weight, left out, is 1 − (the others).
+    """
+    count = len(next(iter(draws.values())))
+    values = {
+        n: np.broadcast_to(np.asarray(draws.get(n, d), np.float64), (count,)) for n, d in model.defaults().items()
+    }
+    if model.is_mixture and f"w_{len(model.lobes) - 1}" not in draws:
+        values[f"w_{len(model.lobes) - 1}"] = 1.0 - sum(values[f"w_{k}"] for k in range(len(model.lobes) - 1))
+    wi, wo = directions_from_degrees(*np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o))
+    return np.asarray(_brdf_over_draws(model, {k: jnp.asarray(v) for k, v in values.items()}, wi, wo))
+
+
 def brdf_to_brdf_cos(brdf, theta):
     """f_r · cos θ (θ in degrees): what a renderer's ``eval`` often returns.
 

@@ -28,7 +28,7 @@ DESIGN = {"theta_i": [0, 15, 30, 45, 60, 75], "theta_step": 5.0, "phi_step": 30.
 NOISE = {"relative": 0.02}
 MIXTURES = ("beckmann+beckmann", "ggx+ggx")
 POSTERIOR_WALKERS = 32
-POSTERIOR_STEPS = 6000
+POSTERIOR_STEPS = "auto"  # until 75 τ after burn-in and R̂ ≤ 1.01 (brdffit.posterior)
 
 
 def run_demo(
@@ -58,7 +58,7 @@ def run_demo(
     best = comparison.best
     say(
         f"demo: sampling the posterior of the best model, {best.model.name} "
-        f"({POSTERIOR_WALKERS} walkers × {POSTERIOR_STEPS} steps)"
+        f"({POSTERIOR_WALKERS} walkers, blocks of steps until the chain has converged)"
     )
     post = posterior(
         measurements,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -9,6 +10,15 @@ from ._common import check_output, fail, key_values, read
 
 NAME = "posterior"
 HELP = "sample the posterior (emcee) and write a report"
+
+
+def _steps(text: str):
+    if text.strip() == "auto":
+        return "auto"
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of steps or 'auto', got {text!r}") from None
 
 
 def add_parser(commands, config_defaults=None) -> None:
@@ -40,7 +50,12 @@ def add_parser(commands, config_defaults=None) -> None:
     post.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter (a fixed prior)")
     post.add_argument("--option", action="append", metavar="NAME=VALUE", help="model option")
     post.add_argument("--walkers", type=int, default=None, help="walkers (default max(32, 2·dim + 2))")
-    post.add_argument("--steps", type=int, default=3000, help="steps per walker (default 3000)")
+    post.add_argument(
+        "--steps",
+        type=_steps,
+        default=3000,
+        help="steps per walker, or 'auto': until 75 autocorrelation times after burn-in and R̂ ≤ 1.01 (default 3000)",
+    )
     post.add_argument("--burn", type=int, default=None, help="burn-in steps (default steps/3)")
     post.add_argument("--thin", type=int, default=1, help="thinning (default 1)")
     post.add_argument("--seed", type=int, default=0, help="random seed (default 0)")

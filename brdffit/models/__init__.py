@@ -5,8 +5,26 @@ without JAX; the lobe functions (JAX) are imported on first use (PEP 562).
 """
 
 import importlib
+from typing import TYPE_CHECKING
 
 from .registry import LOBES, LobeSpec, Model, get, names
+
+if TYPE_CHECKING:  # the same names for type checkers and the API pages (static analysis)
+    from .beckmann import (
+        beckmann_aniso_lambda,
+        beckmann_aniso_ndf,
+        beckmann_g1,
+        beckmann_lambda,
+        beckmann_lobe,
+        beckmann_ndf,
+        smith_g2,
+    )
+    from .cook_torrance import cook_torrance_lobe, schlick_fresnel, vcavity_g
+    from .gaussian import gaussian_lobe, gaussian_ndf, gaussian_normalisation
+    from .ggx import ggx_aniso_lambda, ggx_aniso_lobe, ggx_aniso_ndf, ggx_g1, ggx_lambda, ggx_lobe, ggx_ndf
+    from .heidrich_seidel import heidrich_seidel_lobe
+    from .phong import blinn_phong_lobe, blinn_phong_ndf, phong_lobe
+    from .ward import ward_lobe
 
 _FUNCTIONS = {
     "beckmann": (
@@ -49,5 +67,29 @@ __all__ = [
     "Model",
     "get",
     "names",
-    *sorted(_LOCATIONS),
+    "beckmann_aniso_lambda",
+    "beckmann_aniso_ndf",
+    "beckmann_g1",
+    "beckmann_lambda",
+    "beckmann_lobe",
+    "beckmann_ndf",
+    "blinn_phong_lobe",
+    "blinn_phong_ndf",
+    "cook_torrance_lobe",
+    "gaussian_lobe",
+    "gaussian_ndf",
+    "gaussian_normalisation",
+    "ggx_aniso_lambda",
+    "ggx_aniso_lobe",
+    "ggx_aniso_ndf",
+    "ggx_g1",
+    "ggx_lambda",
+    "ggx_lobe",
+    "ggx_ndf",
+    "heidrich_seidel_lobe",
+    "phong_lobe",
+    "schlick_fresnel",
+    "smith_g2",
+    "vcavity_g",
+    "ward_lobe",
 ]

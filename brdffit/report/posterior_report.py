@@ -141,7 +141,7 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
 
 def _predictive_figure(post, measurements, plt):
     """Posterior-predictive 68 % / 95 % bands along the in-plane slices, with the data."""
-    from .._evaluate import evaluate
+    from .._evaluate import evaluate_draws
 
     m = measurements
     in_plane = m.in_plane()
@@ -150,6 +150,8 @@ def _predictive_figure(post, measurements, plt):
     incidences = np.unique(np.round(m.theta_i[in_plane], 6))[:6]
     rng = np.random.default_rng(0)
     draws = post.samples[rng.choice(len(post.samples), size=min(150, len(post.samples)), replace=False)]
+    parameters = {name: np.full(len(draws), value) for name, value in post.fixed.items()}
+    parameters.update({name: draws[:, k] for k, name in enumerate(post.sample_names) if name != "ln_sigma"})
     channel = 1 if m.channels == 3 else None
     values = m.values if channel is None else m.values[:, channel]
     columns = min(3, len(incidences))
@@ -161,13 +163,9 @@ def _predictive_figure(post, measurements, plt):
         pick = in_plane & (np.abs(m.theta_i - theta) < 1e-6)
         phi_i = float(m.phi_i[pick][0])
         phi_o = np.where(theta_o > 0, phi_i + 180.0, phi_i)
-        curves = []
-        for draw in draws:
-            params = dict(post.fixed, **dict(zip(post.sample_names, draw)))
-            params.pop("ln_sigma", None)
-            curve = evaluate(post.model, params, theta, phi_i, np.abs(theta_o), phi_o)
-            curves.append(curve if channel is None else curve[:, channel])
-        q = np.percentile(np.array(curves), [2.5, 16, 50, 84, 97.5], axis=0)
+        curves = evaluate_draws(post.model, parameters, theta, phi_i, np.abs(theta_o), phi_o)
+        curves = curves if channel is None else curves[..., channel]
+        q = np.percentile(curves, [2.5, 16, 50, 84, 97.5], axis=0)
         axis.fill_between(theta_o, q[0], q[4], color="C0", alpha=0.2, label="95 %")
         axis.fill_between(theta_o, q[1], q[3], color="C0", alpha=0.4, label="68 %")
         axis.plot(theta_o, q[2], color="C0", lw=1)

@@ -39,7 +39,7 @@ from ..fitting import fit as run_fit
 from ..fitting._layout import Layout
 from ..fitting._residuals import sample_mask
 from . import _logprob  # read at call time, so the threshold and the builder can be replaced in tests
-from ._diagnostics import chain_diagnostics
+from ._diagnostics import TAU_FACTOR, TAU_MARGIN, chain_diagnostics
 from ._logprob import LIKELIHOODS, Target, in_halves, likelihood_arguments
 from ._priors import Prior, default_prior, parse_prior
 from ._result import Posterior
@@ -79,6 +79,26 @@ def _resolve_priors(model, free, bounds, priors: Mapping[str, Any]) -> tuple[dic
     return chosen, fixed
 
 
+AUTO_BLOCK = 500  # steps="auto": the chain is checked after every block of this many steps
+AUTO_MAX_STEPS = 30_000
+
+
+def _run_until_converged(sampler, start, names, walkers, burn, thin, progress) -> int:
+    """Run ``sampler`` in blocks of ``AUTO_BLOCK`` until converged with a margin (see ``posterior``); the steps run."""
+    state, total = start, 0
+    while total < AUTO_MAX_STEPS:
+        state = sampler.run_mcmc(state, AUTO_BLOCK, progress=progress)
+        total += AUTO_BLOCK
+        discard = total // 3 if burn is None else burn
+        if discard >= total:
+            continue
+        verdict = chain_diagnostics(sampler, sampler.get_chain(), names, walkers, total, discard, thin)
+        tau = max(verdict["autocorr_time"].values())
+        if verdict["converged"] and total - discard >= TAU_MARGIN * TAU_FACTOR * tau:
+            break
+    return total
+
+
 @float64
 def posterior(
     measurements: Measurements,
@@ -89,7 +109,7 @@ def posterior(
     likelihood: str | None = None,
     nu: float = 4.0,
     walkers: int | None = None,
-    steps: int = 3000,
+    steps: int | str = 3000,
     burn: int | None = None,
     thin: int = 1,
     seed: int = 0,
@@ -105,6 +125,12 @@ def posterior(
     ``likelihood`` is ``gaussian`` (default with stderr), ``lognormal`` (default
     without), or ``student_t`` (with ``nu``).  Without stderr the noise scale
     ``ln_sigma`` is sampled too.  ``burn`` defaults to a third of ``steps``.
+
+    ``steps="auto"`` runs blocks of ``AUTO_BLOCK`` steps until the chain
+    after burn-in is ``TAU_MARGIN`` × 50 τ long (τ: emcee's integrated
+    autocorrelation time, measured on the chain so far) with split R̂ ≤ 1.01,
+    or ``AUTO_MAX_STEPS`` steps, whichever comes first; the chain is the
+    same as a run of that many steps with the same seed.
     """
     from ..models import get
 
@@ -114,7 +140,8 @@ def posterior(
     likelihood = likelihood or ("gaussian" if not nuisance else "lognormal")
     if likelihood not in LIKELIHOODS:
         raise ValueError(f"unknown likelihood {likelihood!r}; likelihoods: {', '.join(LIKELIHOODS)}")
-    steps, thin = int(steps), int(thin)
+    auto = steps == "auto"
+    steps, thin = AUTO_MAX_STEPS if auto else int(steps), int(thin)
     default_burn = burn is None
     burn = steps // 3 if default_burn else int(burn)
     if steps < 2 or not 0 <= burn < steps or thin < 1:
@@ -184,7 +211,11 @@ def posterior(
     sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
     pairs_per_call = data.n_values * -(-walkers // 2)  # emcee evaluates half the walkers at a time
     with devices.one_core(pairs_per_call <= devices.ONE_CORE_UP_TO):  # short calls one after another
-        sampler.run_mcmc(start, steps, progress=progress)
+        if auto:
+            steps = _run_until_converged(sampler, start, names, walkers, None if default_burn else burn, thin, progress)
+            burn = steps // 3 if default_burn else burn
+        else:
+            sampler.run_mcmc(start, steps, progress=progress)
     chain = sampler.get_chain()
     diagnostics = chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
     derived = (f"w_{len(model.lobes) - 1}",) if weights_free else ()

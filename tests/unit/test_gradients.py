@@ -42,10 +42,11 @@ def test_grad_matches_central_differences(name, channels, rng):
     theta_o[: n // 2] = theta_i[: n // 2] + rng.normal(0, 0.1, n // 2)
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
 
+    @jax.jit  # one compilation for every evaluation below, not one per operation
     def objective(p):
         return jnp.sum(jnp.log1p(model.brdf(p, wi, wo)))
 
-    grads = jax.grad(objective)(params)
+    grads = jax.jit(jax.grad(objective))(params)
     for key, value in params.items():
         step = 1e-6 * max(abs(float(value)), 1e-3)
         plus = dict(params, **{key: value + step})
@@ -140,11 +141,12 @@ def test_fitting_path_has_the_same_values_and_derivatives(name, channels, rng):
     phi_o[: n // 2] = phi_i[: n // 2] + np.pi + rng.normal(0, 0.1, n // 2)
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
     np.testing.assert_allclose(model.brdf_for_fitting(params, wi, wo), model.brdf(params, wi, wo), rtol=1e-14)
+    # jitted, as the fitter uses them (one compilation each, not one per operation)
     for transform in (jax.jacfwd, jax.jacrev):
-        slow = transform(lambda p: model.brdf(p, wi, wo))(params)
-        fast = transform(lambda p: model.brdf_for_fitting(p, wi, wo))(params)
+        slow = jax.jit(transform(lambda p: model.brdf(p, wi, wo)))(params)
+        fast = jax.jit(transform(lambda p: model.brdf_for_fitting(p, wi, wo)))(params)
         for key in params:
             np.testing.assert_allclose(fast[key], slow[key], rtol=1e-10, atol=1e-12, err_msg=key)
-    slow = jax.jacfwd(lambda a: model.brdf(params, a, wo))(wi)
-    fast = jax.jacfwd(lambda a: model.brdf_for_fitting(params, a, wo))(wi)
+    slow = jax.jit(jax.jacfwd(lambda a: model.brdf(params, a, wo)))(wi)
+    fast = jax.jit(jax.jacfwd(lambda a: model.brdf_for_fitting(params, a, wo)))(wi)
     np.testing.assert_allclose(fast, slow, rtol=1e-10, atol=1e-12)

@@ -350,3 +350,40 @@ def test_one_core_pins_every_thread_then_restores_them():
     worker.join()
     with devices.one_core(enabled=False):
         assert os.sched_getaffinity(0) == before[threading.get_native_id()]
+
+
+def _auto_problem():
+    design = data_synth.make_design("random", n=100, distribution="cosine", seed=3).limited(theta_max=85.0)
+    return data_synth.synthesize(
+        "beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design, data_synth.Noise(relative=0.01), seed=4
+    )
+
+
+def test_auto_steps_stop_once_converged_and_give_the_fixed_length_chain():
+    """steps="auto" ends with a chain ≥ 1.5 × 50 τ long after burn-in (R̂ ≤ 1.01), a whole number of blocks;
+    its chain is the one a fixed run of that many steps gives with the same seed."""
+    from brdffit.sampling._diagnostics import TAU_FACTOR, TAU_MARGIN
+    from brdffit.sampling._sampler import AUTO_BLOCK, AUTO_MAX_STEPS
+
+    m = _auto_problem()
+    auto = posterior(m, "beckmann", steps="auto", walkers=8, progress=False, seed=2)
+    steps = auto.diagnostics["steps"]
+    assert auto.converged and steps % AUTO_BLOCK == 0 and steps < AUTO_MAX_STEPS
+    assert auto.diagnostics["burn"] == steps // 3
+    tau = max(auto.diagnostics["autocorr_time"].values())
+    assert steps - steps // 3 >= TAU_MARGIN * TAU_FACTOR * tau
+    fixed = posterior(m, "beckmann", steps=steps, walkers=8, progress=False, seed=2)
+    np.testing.assert_array_equal(auto.chain, fixed.chain)
+
+
+@pytest.mark.slow
+def test_auto_steps_stop_at_the_first_block_that_is_long_enough():
+    from brdffit.sampling._diagnostics import TAU_FACTOR, TAU_MARGIN
+    from brdffit.sampling._sampler import AUTO_BLOCK
+
+    m = _auto_problem()
+    steps = posterior(m, "beckmann", steps="auto", walkers=8, progress=False, seed=2).diagnostics["steps"]
+    if steps > AUTO_BLOCK:  # one block fewer was not yet enough
+        d = posterior(m, "beckmann", steps=steps - AUTO_BLOCK, walkers=8, progress=False, seed=2).diagnostics
+        tau = max(d["autocorr_time"].values())
+        assert not (d["converged"] and d["steps"] - d["burn"] >= TAU_MARGIN * TAU_FACTOR * tau)
