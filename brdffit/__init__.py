@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 # ``--help``) start without importing it: each name maps to the module that
 # defines it.
 _SUBMODULES = ("conventions", "geometry", "models", "report")
+# stages reached as attributes too (``brdffit.datasets.load``), though not star-exported
+_STAGES = ("batch", "datasets", "export", "fitting", "io", "sampling", "svbrdf")
 _LOCATIONS = {
     "seed": ".models",
     "Measurements": ".data",
@@ -100,7 +102,7 @@ def __getattr__(name: str):
             value = version("brdffit")
         except PackageNotFoundError:  # running from a source tree
             value = "0.0.0+unknown"
-    elif name in _SUBMODULES:
+    elif name in _SUBMODULES or name in _STAGES:
         value = importlib.import_module(f".{name}", __name__)
     elif name in _LOCATIONS:
         value = getattr(importlib.import_module(_LOCATIONS[name], __name__), name)

@@ -100,6 +100,8 @@ def call(function: Callable, key: str, *args):
         import jax
         from jax import export
 
+        from ._xla import cpu_compiler_options
+
         if path.exists():
             exported = export.deserialize(bytearray(path.read_bytes()))
         else:
@@ -108,6 +110,7 @@ def call(function: Callable, key: str, *args):
             staging = path.with_name(f".{path.name}.{os.getpid()}")
             staging.write_bytes(exported.serialize())
             staging.replace(path)
-        return exported.call(*args)
+        # compiled with brdffit's compiler options, as the traced function would be (brdffit/_xla.py)
+        return jax.jit(exported.call, compiler_options=cpu_compiler_options())(*args)
     except Exception:  # an unexportable function or an unwritable folder: trace as usual
         return function(*args)

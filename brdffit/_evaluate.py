@@ -10,12 +10,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._numerics import float64
+from ._xla import jit
 from .geometry import direction, directions_from_degrees, reflect
 from .models import Model, get
 from .models.registry import HORIZON
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def _brdf(model: Model, params, wi, wo):
     return model.brdf(params, wi, wo)
 
@@ -41,7 +42,7 @@ def evaluate(model: Model | str, params: Mapping[str, float], theta_i, phi_i, th
     return np.asarray(_brdf(model, values, wi, wo))
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def _brdf_over_draws(model: Model, params, wi, wo):
     return jax.vmap(lambda p: model.brdf(p, wi, wo))(params)
 

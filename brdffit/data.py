@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _html
 from ._angles import directions_from_degrees, half_angle_degrees
 
 ANGLE_COLUMNS = ("theta_i", "phi_i", "theta_o", "phi_o")
@@ -122,6 +123,34 @@ class Measurements:
         coplanar |= self.theta_i < tolerance
         coplanar |= self.theta_o < tolerance
         return coplanar
+
+    def _ranges(self) -> list[tuple[str, str]]:
+        def span(a) -> str:
+            return f"{np.min(a):.4g} … {np.max(a):.4g}" if a.size else "—"
+
+        rows = [(name, span(getattr(self, name)) + " °") for name in ANGLE_COLUMNS]
+        rows.append(("values", span(self.values) + " 1/sr"))
+        rows.append(("stderr", "none" if self.stderr is None else span(self.stderr) + " 1/sr"))
+        rows.append(("weight", "none" if self.weight is None else span(self.weight)))
+        return rows
+
+    def __repr__(self) -> str:
+        kind = "mono" if self.channels == 1 else "RGB"
+        where = f" from {self.source}" if self.source else ""
+        planes = len(np.unique(self.theta_i)) if len(self) else 0
+        return f"<Measurements: {len(self)} {kind} samples at {planes} incidence angle(s){where}>"
+
+    def _repr_html_(self) -> str:
+        """The notebook display: size, column ranges and the file's metadata."""
+        rows = [("samples", f"{len(self)}"), ("channels", ", ".join(self.channel_names))]
+        rows.append(("incidence angles", f"{len(np.unique(self.theta_i)) if len(self) else 0}"))
+        rows += self._ranges()
+        metadata = [(key, value) for key, value in self.metadata.items()]
+        return _html.document(
+            f"Measurements{f' from {self.source}' if self.source else ''}",
+            _html.table(("column", "range"), rows),
+            _html.table(("key", "value"), metadata, "Metadata") if metadata else "",
+        )
 
     def signed_theta_o(self) -> np.ndarray:
         """θo signed positive on the specular side (φo = φi + 180°), for in-plane plots."""

@@ -6,7 +6,8 @@ locally, see ``test_numerics.py``).
 Compiled programs are shared across the run: the controlling process makes
 one empty cache folder per run (``BRDFFIT_CACHE_DIR``, inherited by the
 pytest-xdist workers and by every ``brdffit`` command the tests start), and
-each worker points JAX's persistent compilation cache at it.  A program
+each worker points JAX's persistent compilation cache at it (and so, through
+``JAX_COMPILATION_CACHE_DIR``, does every Python subprocess).  A program
 compiled by one test, worker or CLI process is then loaded, not compiled
 again, by the next; every run still starts from an empty cache, out of
 ``$HOME``, and removes it at the end.  ``BRDFFIT_CACHE_DIR=off`` in the
@@ -25,6 +26,13 @@ _OWN_CACHE = None
 if "BRDFFIT_CACHE_DIR" not in os.environ and "PYTEST_XDIST_WORKER" not in os.environ:
     _OWN_CACHE = tempfile.mkdtemp(prefix="brdffit-tests-cache-")
     os.environ["BRDFFIT_CACHE_DIR"] = _OWN_CACHE
+
+if os.environ["BRDFFIT_CACHE_DIR"] != "off":
+    # every Python process a test starts (an example script, a sharded run, the notebook's kernel)
+    # reads JAX's own variables at import: it shares the run's cache too
+    os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.environ["BRDFFIT_CACHE_DIR"])
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.1")
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from .. import _html
+from .._format import decimal_place, format_at, scientific
 from ..models import Model
 
 
@@ -95,6 +96,41 @@ class BatchResult:
         """How many problems ended with each ``BatchStatus``, by its label."""
         return {name: int(np.sum(self.status == code)) for code, name in enumerate(STATUS)}
 
+    def _parameter_rows(self) -> list[tuple[str, str, str, str, str]]:
+        """(name, median, p05, p95, median stderr) over the converged problems, rounded to that stderr."""
+        ok = self.converged
+        rows = []
+        for k, name in enumerate(self.names):
+            v = self.values[ok, k]
+            e = self.stderr[ok, k]
+            if not v.size:
+                continue
+            finite = e[np.isfinite(e)]
+            error = float(np.median(finite)) if finite.size else None
+            place = decimal_place(error)
+            quantiles = [float(np.median(v)), float(np.quantile(v, 0.05)), float(np.quantile(v, 0.95))]
+            sci = scientific(max(abs(q) for q in quantiles), place)
+            texts = [format_at(q, place, sci) for q in quantiles]
+            rows.append((name, *texts, "—" if error is None else format_at(error, place, sci)))
+        return rows
+
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items() if v)
+        return f"<BatchResult {self.model.name}: {len(self)} problems ({counts})>"
+
+    def _repr_html_(self) -> str:
+        """The notebook display: problems by status, then each parameter's median and spread."""
+        counts = [(status.label, int(np.sum(self.status == status)), status.message) for status in BatchStatus]
+        return _html.document(
+            f"Batch fit of {self.model.name}, loss '{self.loss}': {len(self)} problems",
+            _html.table(("status", "problems", "meaning"), [row for row in counts if row[1]], "Status"),
+            _html.table(
+                ("parameter", "median", "p05", "p95", "median stderr"),
+                self._parameter_rows(),
+                "Parameters over the converged problems",
+            ),
+        )
+
     def summary(self) -> str:
         """A text report: counts by status, the time, and the median and spread of every parameter."""
         s = self.statistics
@@ -109,16 +145,7 @@ class BatchResult:
                 f"    time: {s['seconds']:.2f} s ({len(self) / s['seconds']:,.0f} fits/s), "
                 f"steps median {s['steps_median']:.0f}, max {s['steps_max']}"
             )
-        ok = self.converged
         lines.append(f"    {'parameter':<12}{'median':>12}{'p05':>12}{'p95':>12}{'median stderr':>15}")
-        for k, name in enumerate(self.names):
-            v = self.values[ok, k]
-            e = self.stderr[ok, k]
-            if not v.size:
-                continue
-            finite = e[np.isfinite(e)]
-            lines.append(
-                f"    {name:<12}{np.median(v):>12.5g}{np.quantile(v, 0.05):>12.5g}"
-                f"{np.quantile(v, 0.95):>12.5g}{(np.median(finite) if finite.size else math.nan):>15.4g}"
-            )
+        for row in self._parameter_rows():
+            lines.append(f"    {row[0]:<12}{row[1]:>12}{row[2]:>12}{row[3]:>12}{row[4]:>15}")
         return "\n".join(lines)

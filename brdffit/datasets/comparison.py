@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from .._evaluate import evaluate
+from .._format import value_with_error
 from ..batch import STATUS, BatchResult, Problems, fit_batch, problems_from_arrays
 from ..devices import use_cpu_cores
 from . import nbrdf, published
@@ -371,7 +372,7 @@ def write_outputs(rows, summary, tables, out: Path, design, n_samples):
     for r in rows:
         lines.append(
             f"| {r['material']} | {r['table']} | {r['brdffit_error']:.4g} | {r['published_error']:.4g} | "
-            f"{r['ratio']:.3f} | {r['brdffit_roughness']:.4g} ± {r['brdffit_roughness_stderr']:.2g} | "
+            f"{r['ratio']:.3f} | {value_with_error(r['brdffit_roughness'], r['brdffit_roughness_stderr'])} | "
             f"{r['published_roughness']:.4g} |"
         )
     (out / "comparison.md").write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import jax
+import numpy as np
 
-from .. import _caches
+from .. import _caches, _html
 from ..data import Measurements
 from ..models import get
 from ._result import FitResult
@@ -46,6 +47,47 @@ class Comparison:
         for name, message in self.errors.items():
             lines.append(f"{'-':<5}{name:<22} failed: {message}")
         return "\n".join(lines)
+
+    def akaike_weights(self) -> dict[str, float]:
+        """exp(−ΔAIC/2), normalised over the converged fits (Burnham & Anderson 2002, §2.9)."""
+        ranked = [r for r in self.ranking if r.converged]
+        if not ranked:
+            return {}
+        delta = np.array([r.statistics["aic"] for r in ranked]) - ranked[0].statistics["aic"]
+        weights = np.exp(-0.5 * delta)
+        return {r.model.name: float(w) for r, w in zip(ranked, weights / weights.sum())}
+
+    def __repr__(self) -> str:
+        ranked = ", ".join(r.model.name for r in self.ranking)
+        failed = f"; {len(self.errors)} failed" if self.errors else ""
+        return f"<Comparison of {len(self.results)} models by AIC: {ranked}{failed}>"
+
+    def _repr_html_(self) -> str:
+        """The notebook display: the ranking with ΔAIC and Akaike weights, then each failure."""
+        ranked = self.ranking
+        best_aic = ranked[0].statistics["aic"] if ranked else 0.0
+        weights = self.akaike_weights()
+        rows = []
+        for rank, r in enumerate(ranked, 1):
+            s = r.statistics
+            weight = weights.get(r.model.name)
+            rows.append(
+                (
+                    rank,
+                    r.model.name,
+                    s["n_free"],
+                    f"{s['reduced_chi2']:.5g}",
+                    f"{s['aic']:.6g}",
+                    f"{s['aic'] - best_aic:.4g}",
+                    "" if weight is None else f"{weight:.3g}",
+                    f"{s['bic']:.6g}",
+                    f"{s['rmse']:.4g}",
+                    s["status"],
+                )
+            )
+        rows += [("—", name, "", "", "", "", "", "", "", f"failed: {message}") for name, message in self.errors.items()]
+        header = ("rank", "model", "k", "reduced χ²", "AIC", "ΔAIC", "Akaike weight", "BIC", "rmse", "status")
+        return _html.document(f"Comparison of {len(self.results)} models", _html.table(header, rows, "Ranked by AIC"))
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._xla import jit
 from ..models import Model
 from ..params import to_bounded, to_unbounded
 from ._residuals import residual_vector
@@ -73,12 +74,12 @@ class Layout:
         return np.asarray(u, float)
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def params_at(layout: Layout, u):
     return layout.params(u)
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def jacobian_and_prediction(layout: Layout, q, args):
     """∂r/∂q in natural coordinates and the model's prediction at q, in one call."""
     prediction = layout.model.brdf(layout.params(q), args[0], args[1])

@@ -7,13 +7,16 @@ from typing import Any
 
 import numpy as np
 
+from .. import _html
 from .._evaluate import evaluate
+from .._format import relative_percent, round_to_error
 from ..models import Model
 from ._solver import ConvergenceError
 from ._starts import SCREEN_STEPS
 
 CORRELATION_REPORT = 0.1
 DEGENERATE = 0.95
+UNDETERMINED = "(undetermined)"
 
 
 class FitError(ConvergenceError):
@@ -83,6 +86,37 @@ class FitResult:
             notes.append("only one start reached the best minimum: try --multistart with more starts")
         return notes
 
+    def _variables(self) -> list[tuple[str, str, str | None, str]]:
+        """(name, value, stderr, note) as text, each value rounded to its standard error."""
+        rows = []
+        for name, value in self.values.items():
+            error = self.stderr.get(name)
+            if name in self.fixed:
+                rows.append((name, *round_to_error(value, None), "(fixed)"))
+            elif name in self.at_bound:
+                rows.append((name, *round_to_error(value, None), f"(at {self.at_bound[name]} bound)"))
+            elif error is None:
+                rows.append((name, round_to_error(value, None)[0], None, UNDETERMINED))
+            else:
+                relative = relative_percent(value, error)
+                derived = " (derived: 1 − Σ other weights)" if name in self.derived else ""
+                init = f"(init = {self.init.get(name, value):.4g})"
+                note = f"({relative}) {init}" if relative else init
+                rows.append((name, *round_to_error(value, error), note + derived))
+        return rows
+
+    def _correlation_pairs(self, min_correlation: float) -> list[tuple[str, str, float]]:
+        # the derived weight's correlations restate Σ w = 1: leave them out
+        pairs = sorted(
+            (
+                (abs(c), a, b, c)
+                for (a, b), c in self.correlations.items()
+                if abs(c) > min_correlation and a not in self.derived and b not in self.derived
+            ),
+            reverse=True,
+        )
+        return [(a, b, c) for _, a, b, c in pairs]
+
     def report(self, min_correlation: float = CORRELATION_REPORT) -> str:
         """A text report in the style of lmfit's ``fit_report``."""
         s = self.statistics
@@ -107,32 +141,15 @@ class FitResult:
             "[[Variables]]",
         ]
         width = max(len(n) for n in self.values) + 1
-        for name, value in self.values.items():
-            label = f"    {name + ':':<{width}} {value:<12.6g}"
-            error = self.stderr.get(name)
-            if name in self.fixed:
-                lines.append(f"{label} (fixed)")
-            elif name in self.at_bound:
-                lines.append(f"{label} (at {self.at_bound[name]} bound)")
-            elif error is None:
-                lines.append(f"{label} +/- ? (undetermined)")
+        for name, value, error, note in self._variables():
+            label = f"    {name + ':':<{width}} {value:<12}"
+            if error is None:
+                lines.append(f"{label} {'+/- ? ' if note == UNDETERMINED else ''}{note}")
             else:
-                relative = f"({abs(error / value) * 100:.2f}%)" if value else ""
-                derived = " (derived: 1 − Σ other weights)" if name in self.derived else ""
-                lines.append(
-                    f"{label} +/- {error:<10.4g} {relative} (init = {self.init.get(name, value):.4g}){derived}"
-                )
-        # the derived weight's correlations restate Σ w = 1: leave them out
-        pairs = sorted(
-            (
-                (abs(c), a, b, c)
-                for (a, b), c in self.correlations.items()
-                if abs(c) > min_correlation and a not in self.derived and b not in self.derived
-            ),
-            reverse=True,
-        )
+                lines.append(f"{label} +/- {error:<10} {note}")
         lines.append(f"[[Correlations]] (unreported correlations are < {min_correlation:.3f})")
-        lines += [f"    C({a}, {b}) = {c:+.4f}" for _, a, b, c in pairs] or ["    (none)"]
+        pairs = self._correlation_pairs(min_correlation)
+        lines += [f"    C({a}, {b}) = {c:+.4f}" for a, b, c in pairs] or ["    (none)"]
         notes = self.warnings()
         if notes:
             lines.append("[[Warnings]]")
@@ -141,6 +158,53 @@ class FitResult:
 
     def __str__(self) -> str:
         return self.report()
+
+    def __repr__(self) -> str:
+        s = self.statistics
+        state = "converged" if self.converged else f"NOT converged ({s['status']})"
+        params = ", ".join(
+            f"{name}={value}" + (f"±{error}" if error else "") for name, value, error, _ in self._variables()
+        )
+        return f"<FitResult {self.model.name}: {state}, reduced χ² {s['reduced_chi2']:.4g}; {params}>"
+
+    def _repr_html_(self) -> str:
+        """The notebook display: statistics, variables (value ± stderr, %), correlations, warnings."""
+        s = self.statistics
+        statistics = [
+            ("model", self.model.name + (f" {self.options}" if self.options else "")),
+            ("method", f"Levenberg–Marquardt (optimistix), loss '{self.loss}'"),
+            ("data", self.source or "(in memory)"),
+            ("data points", f"{s['n_values']} ({s['n_samples']} samples × {s['channels']} channel(s))"),
+            ("variables", s["n_free"]),
+            ("steps", s["steps"]),
+            ("χ²", f"{s['chi2']:.6g}"),
+            ("reduced χ²", f"{s['reduced_chi2']:.6g}"),
+            ("AIC", f"{s['aic']:.6g}"),
+            ("BIC", f"{s['bic']:.6g}"),
+            ("rmse (1/sr)", f"{s['rmse']:.4g}"),
+            ("status", s["status"]),
+            ("starts", f"{self.starts['count']} ({self.starts['agreed']} reached the best minimum)"),
+        ]
+        variables = []
+        for name, value, error, note in self._variables():
+            relative = relative_percent(self.values[name], self.stderr.get(name)) if error else ""
+            spec = self.model.spec.get(name)
+            bounds = spec.bounds_text if spec is not None else ""
+            flag = note.strip("()") if error is None else ("derived" if name in self.derived else "")
+            init = "" if name in self.fixed else f"{self.init.get(name, self.values[name]):.4g}"
+            variables.append((name, value, error or "", relative, init, bounds, flag))
+        pairs = self._correlation_pairs(CORRELATION_REPORT)
+        return _html.document(
+            f"Fit of {self.model.name}" + ("" if self.converged else " — NOT converged"),
+            _html.table(("statistic", "value"), statistics, "Fit statistics"),
+            _html.table(
+                ("name", "value", "standard error", "relative", "initial", "bounds", "flag"), variables, "Variables"
+            ),
+            _html.table(("pair", "correlation"), [(f"{a}, {b}", f"{c:+.3f}") for a, b, c in pairs], "Correlations")
+            if pairs
+            else "",
+            _html.warnings(self.warnings()),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form: model, params (value, stderr), statistics, correlations and more."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import _caches
 from .._numerics import float64
+from .._xla import jit
 from ..data import Measurements
 from ..models import Model, get
 from ..params import transform_for
@@ -41,7 +42,7 @@ from ._solver import (
 from ._starts import SCREEN_STEPS, starting_points
 
 
-@partial(jax.jit, static_argnums=(0, 1, 2, 3, 4))
+@partial(jit, static_argnums=(0, 1, 2, 3, 4))
 def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacobian: bool, u0, args):
     """Every start for ``max_steps``, then the parameters at the lowest cost, in one dispatch.
 

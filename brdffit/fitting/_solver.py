@@ -20,6 +20,7 @@ import numpy as np
 
 from .._compat import result_index, result_messages, result_names
 from .._numerics import float64
+from .._xla import jit
 
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
@@ -47,7 +48,7 @@ def status_message(index: int) -> str:
     return " ".join(text.split())
 
 
-@partial(jax.jit, static_argnums=(0, 3, 4, 5))
+@partial(jit, static_argnums=(0, 3, 4, 5))
 def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max_steps: int):
     """Solve ``min ||residuals(u, args)||²`` from each row of ``starts`` (vmapped).
 
@@ -69,7 +70,7 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
     return jax.vmap(one)(starts)
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def jacobian(residuals: Callable, x, args):
     """∂r/∂x (forward mode: few parameters, many residuals)."""
     return jax.jacfwd(residuals)(x, args)

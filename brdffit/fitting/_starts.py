@@ -14,10 +14,10 @@ import itertools
 import math
 from functools import partial
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._xla import jit
 from ..data import Measurements
 from ..models import Model
 from ..models.registry import CHANNEL_NAMES, HORIZON, LOBES
@@ -166,7 +166,7 @@ def lobe_values(model: Model, params: dict[str, float], wi, wo) -> np.ndarray:
     return np.asarray(_lobe_values(model, tuple(shapes), wi, wo))
 
 
-@partial(jax.jit, static_argnums=0)
+@partial(jit, static_argnums=0)
 def _lobe_values(model: Model, shapes, wi, wo):
     options = dict(model.options)
     valid = (wi[:, 2] > HORIZON) & (wo[:, 2] > HORIZON)

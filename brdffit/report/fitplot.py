@@ -23,6 +23,7 @@ def plot_fit_slices(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullLocator
 
     m = measurements
     in_plane = m.in_plane()
@@ -54,9 +55,14 @@ def plot_fit_slices(
             curve = curve if channel is None else curve[:, channel]
             axis.plot(theta_o, np.where(curve > 0, curve, np.nan), "-", color=colour, lw=1.2, label=result.model.name)
         axis.set_yscale("log")
+        if y.size:
+            # the data's decades, not the curves' tails far below them: fewer ticks to lay out, and
+            # the panel shows where the data are
+            axis.set_ylim(y.min() / 3.0, y.max() * 3.0)
         axis.set_title(f"θi = {theta:g}°", fontsize=10)
         axis.set_xlabel("signed θo (deg)")
-        axis.grid(True, which="both", alpha=0.2)
+        axis.yaxis.set_minor_locator(NullLocator())  # minor log ticks are a large part of the drawing time
+        axis.grid(True, which="major", alpha=0.25)
     for axis in axes.ravel()[len(incidences) :]:
         axis.set_visible(False)
     axes[0, 0].set_ylabel("BRDF (1/sr)" + (" — green" if channel is not None else ""))

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._format import decimal_place, format_at, scientific, value_with_error
 from ..data import Measurements
 from ..io._atomic import atomic_folder
 from .json import write_json
@@ -141,6 +142,8 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
 
 def _predictive_figure(post, measurements, plt):
     """Posterior-predictive 68 % / 95 % bands along the in-plane slices, with the data."""
+    from matplotlib.ticker import NullLocator
+
     from .._evaluate import evaluate_draws
 
     m = measurements
@@ -171,6 +174,10 @@ def _predictive_figure(post, measurements, plt):
         axis.plot(theta_o, q[2], color="C0", lw=1)
         axis.plot(signed[pick], values[pick], "o", ms=2.5, color="k", label="data")
         axis.set_yscale("log")
+        positive = values[pick][values[pick] > 0]
+        if positive.size:  # the data's decades, not the bands' tails
+            axis.set_ylim(positive.min() / 3.0, positive.max() * 3.0)
+        axis.yaxis.set_minor_locator(NullLocator())  # minor log ticks are a large part of the drawing time
         axis.set_title(f"θi = {theta:g}°", fontsize=10)
         axis.set_xlabel("signed θo (deg)")
     for axis in axes.ravel()[len(incidences) :]:
@@ -199,38 +206,45 @@ def _html(post, measurements, figures, summary_text) -> str:
     rows = []
     for name in post.sample_names:
         s = summary[name]
-        stderr = post.fit.stderr.get(name)
+        # every number for the reader is rounded to two significant digits of the posterior's spread
+        place = decimal_place(s["std"])
+        sci = scientific(max(abs(s["q2.5"]), abs(s["q97.5"])), place)
+        at = lambda x, place=place, sci=sci: format_at(x, place, sci)  # noqa: E731
         lm = (
             "—"
             if name not in post.fit.values
             # ln_sigma is not a parameter of the fit
-            else (f"{post.fit.values[name]:.6g}" + (f" ± {stderr:.3g}" if stderr else ""))
+            else value_with_error(post.fit.values[name], post.fit.stderr.get(name))
         )
         rows.append(
             [
                 name,
-                f"{s['median']:.6g}",
-                f"{s['mean']:.6g}",
-                f"{s['std']:.3g}",
-                f"[{s['q16']:.6g}, {s['q84']:.6g}]",
-                f"[{s['q2.5']:.6g}, {s['q97.5']:.6g}]",
+                at(s["median"]),
+                at(s["mean"]),
+                at(s["std"]),
+                f"[{at(s['q16'])}, {at(s['q84'])}]",
+                f"[{at(s['q2.5'])}, {at(s['q97.5'])}]",
                 lm,
                 f"{d['autocorr_time'].get(name, float('nan')):.1f}" if name in d["autocorr_time"] else "",
                 f"{d['ess'][name]:.0f}" if d["ess"].get(name) else "",
                 f"{d['rhat'][name]:.4f}" if name in d["rhat"] else "",
             ]
         )
-    conventions = [
-        [
-            r["parameter"],
-            r["convention"],
-            f"{r['median']:.5g}",
-            f"[{r['q16']:.5g}, {r['q84']:.5g}]",
-            f"[{r['q2.5']:.5g}, {r['q97.5']:.5g}]",
-            r["note"],
-        ]
-        for r in roughness_conventions(post)
-    ]
+    conventions = []
+    for r in roughness_conventions(post):
+        place = decimal_place(0.5 * (r["q84"] - r["q16"]))
+        sci = scientific(max(abs(r["q2.5"]), abs(r["q97.5"])), place)
+        at = lambda x, place=place, sci=sci: format_at(x, place, sci)  # noqa: E731
+        conventions.append(
+            [
+                r["parameter"],
+                r["convention"],
+                at(r["median"]),
+                f"[{at(r['q16'])}, {at(r['q84'])}]",
+                f"[{at(r['q2.5'])}, {at(r['q97.5'])}]",
+                r["note"],
+            ]
+        )
     images = {name: base64.b64encode(data).decode("ascii") for name, data in figures.items()}
     image = lambda name, alt: (
         (

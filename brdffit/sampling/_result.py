@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .. import _html
+from .._format import decimal_place, format_at, scientific, value_with_error
 from ..fitting import FitResult
 from ._diagnostics import QUANTILES
 
@@ -145,37 +147,99 @@ class Posterior:
             attrs={"model": self.model.name, "likelihood": self.likelihood},
         )
 
-    def report(self) -> str:
+    def _rows(self) -> list[tuple[str, ...]]:
+        """(name, median, 68 % interval, 95 % interval, LM ± stderr, τ, ESS, R̂) as text.
+
+        The median and the intervals are rounded to two significant digits of the posterior's
+        standard deviation; the LM value to two of its standard error.
+        """
         d = self.diagnostics
-        lines = [
-            f"[[Posterior]] {self.model.name}, likelihood {self.likelihood}, {d['walkers']} walkers × "
-            f"{d['steps']} steps (burn {d['burn']}, thin {self.thin}); acceptance {d['acceptance_fraction']:.3f}",
-            f"    {'parameter':<12}{'median':>12}{'68 % interval':>28}{'95 % interval':>28}{'LM ± stderr':>26}"
-            f"{'τ':>8}{'ESS':>8}{'R̂':>8}",
-        ]
+        rows = []
         for name in self.sample_names:
+            draws = self.sample(name)
+            median = float(np.median(draws))
             low68, high68 = self.interval(name, 0.68)
             low95, high95 = self.interval(name, 0.95)
-            stderr = self.fit.stderr.get(name)
+            place = decimal_place(float(draws.std(ddof=1)) if draws.size > 1 else None)
+            sci = scientific(max(abs(low95), abs(high95)), place)
+
+            def at(x, place=place, sci=sci):
+                return format_at(x, place, sci)
+
             if name not in self.fit.values:  # ln_sigma: sampled here, not a parameter of the fit
                 lm = "—"
             else:
-                lm = f"{self.fit.values[name]:.5g} ± {stderr:.2g}" if stderr else f"{self.fit.values[name]:.5g}"
+                lm = value_with_error(self.fit.values[name], self.fit.stderr.get(name))
             tau = d["autocorr_time"].get(name)
             ess = d["ess"].get(name)
             rhat = d["rhat"].get(name)
-            lines.append(
-                f"    {name:<12}{np.median(self.sample(name)):>12.5g}{f'[{low68:.5g}, {high68:.5g}]':>28}"
-                f"{f'[{low95:.5g}, {high95:.5g}]':>28}{lm:>26}"
-                f"{'' if tau is None else f'{tau:.1f}':>8}{'' if ess is None else f'{ess:.0f}':>8}"
-                f"{'' if rhat is None else f'{rhat:.3f}':>8}"
+            rows.append(
+                (
+                    name,
+                    at(median),
+                    f"[{at(low68)}, {at(high68)}]",
+                    f"[{at(low95)}, {at(high95)}]",
+                    lm,
+                    "" if tau is None else f"{tau:.1f}",
+                    "" if ess is None else f"{ess:.0f}",
+                    "" if rhat is None else f"{rhat:.3f}",
+                )
             )
+        return rows
+
+    def _heading(self) -> str:
+        d = self.diagnostics
+        return (
+            f"{self.model.name}, likelihood {self.likelihood}, {d['walkers']} walkers × "
+            f"{d['steps']} steps (burn {d['burn']}, thin {self.thin}); acceptance {d['acceptance_fraction']:.3f}"
+        )
+
+    def report(self) -> str:
+        """A text table: median, 68 % and 95 % intervals, the LM fit, τ, ESS and R̂ of each parameter."""
+        d = self.diagnostics
+        lines = [
+            f"[[Posterior]] {self._heading()}",
+            f"    {'parameter':<12}{'median':>12}{'68 % interval':>28}{'95 % interval':>28}{'LM ± stderr':>26}"
+            f"{'τ':>8}{'ESS':>8}{'R̂':>8}",
+        ]
+        for name, median, i68, i95, lm, tau, ess, rhat in self._rows():
+            lines.append(f"    {name:<12}{median:>12}{i68:>28}{i95:>28}{lm:>26}{tau:>8}{ess:>8}{rhat:>8}")
         lines.append(f"    converged: {'yes' if self.converged else 'NO'} — {d['message']}")
         notes = [note for note in self.warnings() if note != d["message"]]
         if notes:
             lines.append("[[Warnings]]")
             lines += [f"    {note}" for note in notes]
         return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        d = self.diagnostics
+        state = "converged" if self.converged else "NOT converged"
+        medians = ", ".join(f"{row[0]}={row[1]}" for row in self._rows())
+        return f"<Posterior {self.model.name}: {state}, {d['walkers']} walkers × {d['steps']} steps; {medians}>"
+
+    def _repr_html_(self) -> str:
+        """The notebook display: intervals beside the LM fit, and the convergence diagnostics."""
+        d = self.diagnostics
+        return _html.document(
+            f"Posterior of {self._heading()}",
+            _html.table(
+                ("parameter", "median", "68 % interval", "95 % interval", "LM ± stderr", "τ", "ESS", "R̂"),
+                self._rows(),
+                "Parameters",
+            ),
+            _html.table(
+                ("diagnostic", "value"),
+                [
+                    ("converged", "yes" if self.converged else "NO"),
+                    ("message", d["message"]),
+                    ("acceptance fraction", f"{d['acceptance_fraction']:.3f}"),
+                    ("priors", ", ".join(f"{k}: {v}" for k, v in self.priors.items()) or "—"),
+                    ("data", self.source or "(in memory)"),
+                ],
+                "Convergence",
+            ),
+            _html.warnings(note for note in self.warnings() if note != d["message"]),
+        )
 
     def __str__(self) -> str:
         return self.report()

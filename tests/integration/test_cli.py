@@ -204,12 +204,21 @@ def test_config_values_and_flag_overrides(tmp_path, capsys):
     assert code == 2 and "invalid TOML" in _one_line_error(err)
 
 
-def test_examples_run(tmp_path):
-    for script in sorted((CONFIGS.parent / "examples").glob("*.py")):
-        result = subprocess.run(
-            [sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300
-        )
-        assert result.returncode == 0, (script.name, result.stderr[-2000:])
+EXAMPLES = CONFIGS.parent / "examples"
+# the two that fit many models take most of a minute each on 2 cores: slow
+LONG_EXAMPLES = {"fit_and_compare.py", "real_materials.py"}
+
+
+@pytest.mark.parametrize(
+    "script",
+    [
+        pytest.param(path, marks=[pytest.mark.slow] if path.name in LONG_EXAMPLES else [], id=path.name)
+        for path in sorted(EXAMPLES.glob("*.py"))
+    ],
+)
+def test_examples_run(tmp_path, script):
+    result = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, (script.name, result.stderr[-2000:])
 
 
 def test_a_bad_cpu_device_count_is_one_line(tmp_path, capsys, monkeypatch):

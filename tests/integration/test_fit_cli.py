@@ -170,7 +170,29 @@ def test_outputs_are_not_overwritten(data_file, tmp_path, capsys):
     assert brdffit.read_csv(data_file)
 
 
-def test_demo_writes_a_report_folder(tmp_path, capsys):
+def test_demo_writes_a_report_folder_and_refuses_to_overwrite_it(tmp_path, capsys, monkeypatch):
+    """The demo's plumbing on two models and a short chain; the full demo is the slow test below."""
+    import brdffit.demo
+
+    monkeypatch.setattr(brdffit.demo, "names", lambda: ("beckmann",))
+    monkeypatch.setattr(brdffit.demo, "MIXTURES", ("beckmann+beckmann",))
+    monkeypatch.setattr(brdffit.demo, "POSTERIOR_STEPS", 300)
+    out = tmp_path / "demo"
+    code, stdout, _ = run(capsys, "demo", "--out", out)
+    assert code == 0 and "best model: beckmann+beckmann" in stdout
+    names = {p.name for p in out.iterdir()}
+    assert {"report.txt", "ranking.json", "measurements.csv", "slices_best3.png", "posterior"} <= names
+    ranking = json.loads((out / "ranking.json").read_text())
+    assert [r["model"] for r in ranking["ranking"]] == ["beckmann+beckmann", "beckmann"]
+    assert ranking["truth"]["model"] == "beckmann+beckmann"
+    assert (out / "posterior" / "report.html").exists() and (out / "posterior" / "summary.json").exists()
+    code, _, err = run(capsys, "demo", "--out", out)
+    assert code == 2 and "already exists" in _one_line(err)
+    assert [p.name for p in tmp_path.iterdir()] == ["demo"]  # no staging folder left
+
+
+@pytest.mark.slow
+def test_demo_ranks_every_model_and_its_posterior_converges(tmp_path, capsys):
     out = tmp_path / "demo"
     code, stdout, _ = run(capsys, "demo", "--out", out)
     assert code == 0 and "best model: beckmann+beckmann" in stdout
@@ -181,9 +203,6 @@ def test_demo_writes_a_report_folder(tmp_path, capsys):
     assert len(ranking["ranking"]) == len(brdffit.models.names()) + 2
     posterior_summary = json.loads((out / "posterior" / "summary.json").read_text())
     assert posterior_summary["diagnostics"]["converged"] is True, posterior_summary["diagnostics"]["message"]
-    code, _, err = run(capsys, "demo", "--out", out)
-    assert code == 2 and "already exists" in _one_line(err)
-    assert [p.name for p in tmp_path.iterdir()] == ["demo"]  # no staging folder left
 
 
 def test_posterior_cli_writes_the_report_and_flags_short_chains(tmp_path, capsys):

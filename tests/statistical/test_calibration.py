@@ -11,7 +11,10 @@ has a binomial sd of sqrt(p(1 − p)/N).
   steps, seeds 7000–7199): 68 % ± 6 % and 95 % ± 4 %.  Measured: 68.0 % and
   95.0 % (LM ±1 stderr on the same datasets: 67.5 %), 542 s.  An earlier
   run with 8 walkers over 120 datasets had given 60 %.
-- Fast (N = 30, 4 walkers × 800 steps): within 3 sd of 68 % and of 95 %.
+- Quick (N = 30, 4 walkers × 800 steps): within 3 sd of 68 % and of 95 %.
+  Slow as well since 2026-12-16 (a minute of sampling on 2 cores); the default
+  selection checks the sampler against a closed-form posterior instead
+  (``tests/unit/test_posterior.py::test_known_linear_gaussian_posterior``).
 
 Measured, and worth knowing: N = 200 from the same first seed gave 61 % for
 the 68 % interval, 2.1 sd low.  The Levenberg–Marquardt ±1 stderr on the
@@ -43,6 +46,7 @@ def _coverage(n, first_seed, hold_albedos, walkers=4, steps=800):
     return np.mean(hits68), np.mean(hits95)
 
 
+@pytest.mark.slow
 def test_calibration_fast():
     n = 30
     c68, c95 = _coverage(n, 100, hold_albedos=True)

@@ -41,7 +41,10 @@ def batch_result(padded):
 
 def test_batched_equals_one_by_one_with_the_same_starts(padded, batch_result):
     assert np.all(batch_result.status == CONVERGED)
-    for b, m in enumerate(padded):
+    # one padded problem (120 of 200 samples) and the longest, unpadded: a single fit compiles once per
+    # sample count, so two of the four keep the test quick
+    for b in (0, 2):
+        m = padded[b]
         start = dict(zip(batch_result.names, batch_result.starts[b]))
         single = brdffit.fit(m, "beckmann", init=start, multistart=1, rtol=1e-7, atol=1e-7)
         for k, name in enumerate(batch_result.names):
@@ -58,6 +61,20 @@ def test_padding_adds_nothing(padded, batch_result):
     problems = brdffit.problems_from_measurements(padded)
     assert problems.n_samples == max(len(m) for m in padded)
     assert list(problems.n_values) == [len(m) for m in padded]
+
+
+def test_display(batch_result):
+    from brdffit._format import round_to_error
+    from tests.html_cells import cells
+
+    shown = cells(batch_result._repr_html_())
+    assert shown[shown.index("converged") + 1] == "4"
+    row = shown.index("sigma")
+    error = float(np.median(batch_result.error("sigma")))
+    assert shown[row + 1] == round_to_error(float(np.median(batch_result["sigma"])), error)[0]
+    assert shown[row + 4] == round_to_error(1.0, error)[1]
+    assert repr(batch_result) == "<BatchResult beckmann: 4 problems (converged 4)>"
+    assert shown[row + 1] in batch_result.summary()
 
 
 def test_recovers_truth_within_errors(batch_result):

@@ -11,6 +11,8 @@ import pytest
 import brdffit
 import data_synth
 from brdffit import FitError
+from brdffit._format import round_to_error
+from tests.html_cells import cells
 
 DESIGN = data_synth.make_design(
     "hemisphere", theta_i=[0, 15, 30, 45, 60, 75], theta_step=5.0, phi_step=15.0, theta_max=80.0, retro_hole=3.0
@@ -93,6 +95,33 @@ def test_fixed_parameters_and_bounds():
     assert bounded.values["sigma"] >= 0.3
     assert bounded.at_bound.get("sigma") == "lower" and bounded.stderr["sigma"] is None
     assert "sigma is at its lower bound" in bounded.report()
+    # the notebook tables flag them too
+    shown = cells(fixed._repr_html_())
+    assert shown[shown.index("f0") + 1] == "0.3" and "fixed" in shown[shown.index("f0") : shown.index("f0") + 7]
+    shown = cells(bounded._repr_html_())
+    assert "at lower bound" in shown[shown.index("sigma") : shown.index("sigma") + 7]
+
+
+def test_display_rounds_each_value_to_its_stderr():
+    """The report, the notebook table and repr() round alike: two digits of the error, the value to match."""
+    data = _data("beckmann")
+    result = brdffit.fit(data, "beckmann")
+    shown = cells(result._repr_html_())
+    text = " ".join(result.report().split())
+    for name in ("kd", "ks", "sigma"):
+        value, error = round_to_error(result.values[name], result.stderr[name])
+        row = shown.index(name)
+        assert shown[row + 1 : row + 3] == [value, error]
+        assert len(error.split(".")[-1].lstrip("0")) == 2 and len(value.split(".")[-1]) == len(error.split(".")[-1])
+        assert f"{name}: {value} +/- {error}" in text
+        assert f"{name}={value}±{error}" in repr(result)
+    assert "reduced χ²" in shown and "Correlations" in result._repr_html_()
+    assert repr(result).startswith("<FitResult beckmann: converged") and "\n" not in repr(result)
+    # JSON keeps every digit
+    assert result.to_dict()["params"]["sigma"]["value"] == result.values["sigma"]
+    shown = cells(data._repr_html_())
+    assert shown[shown.index("samples") + 1] == str(len(data))
+    assert f"<Measurements: {len(data)} mono samples at 6 incidence angle(s)>" == repr(data)
 
 
 def test_a_metal_drives_kd_to_its_bound_and_it_is_flagged():
@@ -190,6 +219,11 @@ def test_model_comparison_ranks_the_truth_first():
     ranking = comparison.to_dict()["ranking"]
     assert [r["aic"] for r in ranking] == sorted(r["aic"] for r in ranking)
     assert "ΔAIC" in comparison.table()
+    weights = comparison.akaike_weights()
+    assert sum(weights.values()) == pytest.approx(1.0) and max(weights, key=weights.get) == "ggx_aniso"
+    shown = cells(comparison._repr_html_())
+    assert shown[shown.index("1") + 1] == "ggx_aniso" and "Akaike weight" in shown
+    assert repr(comparison).startswith("<Comparison of 4 models by AIC: ggx_aniso, ")
     everything = brdffit.fit(data, "all")
     assert set(everything.results) == set(brdffit.models.names())
 

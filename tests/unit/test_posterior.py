@@ -137,6 +137,22 @@ def test_summary_json_shape_and_diagnostics(sampled):
         assert summary["params"][name]["std"] == pytest.approx(sampled.fit.stderr[name], rel=0.15)
 
 
+def test_display_rounds_to_the_posterior_spread_and_keeps_json_exact(sampled):
+    from brdffit._format import decimal_place, format_at
+
+    summary = sampled.to_dict()["params"]["sigma"]
+    place = decimal_place(summary["std"])
+    median = format_at(float(np.median(sampled.sample("sigma"))), place)
+    low, high = (format_at(x, place) for x in sampled.interval("sigma", 0.68))
+    for text in (sampled.report(), sampled._repr_html_()):
+        assert median in text and f"[{low}, {high}]" in text
+    assert f"{summary['median']:.6g}" not in sampled.report()
+    assert len(repr(sampled)) < 200 and repr(sampled).startswith("<Posterior beckmann: converged")
+    assert "Convergence" in sampled._repr_html_() and "R̂" in sampled._repr_html_()
+    # JSON keeps every digit
+    assert summary["median"] == float(np.median(sampled.sample("sigma")))
+
+
 def test_too_short_chain_is_not_converged(data):
     short = posterior(data, "beckmann", steps=150, progress=False)
     assert not short.converged
@@ -206,7 +222,6 @@ SHARDED = textwrap.dedent("""
     import brdffit, data_synth
     import brdffit.sampling._logprob as module
     module.SHARD_WALKERS_ON_CPU = True  # the multi-GPU path, on two CPU devices
-    module.CONSTANT_DATA_FROM = int(sys.argv[3])  # 0: the data as constants of the program
     original = module.walker_log_probability
     made, flags = [], []
 
@@ -221,9 +236,12 @@ SHARDED = textwrap.dedent("""
     design = data_synth.make_design("random", n=200, distribution="cosine", seed=3).limited(theta_max=85.0)
     m = data_synth.synthesize("beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design,
                               data_synth.Noise(relative=0.01), seed=4)
-    p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
-    np.save(sys.argv[1], p.chain)
-    print(flags[0], made[0].__name__)
+    for constant_from in sys.argv[3].split(","):  # 0: the data as constants of the program
+        module.CONSTANT_DATA_FROM = int(constant_from)
+        made.clear(), flags.clear()
+        p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
+        np.save(f"{sys.argv[1]}-{constant_from}.npy", p.chain)
+        print(flags[0], made[0].__name__)
 """)
 
 
@@ -235,18 +253,21 @@ def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
     script.write_text(SHARDED)
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
     chains = {}
-    for count, constant_from in ((1, 10**9), (2, 10**9), (2, 0)):
-        out = tmp_path / f"{count}-{constant_from}.npy"
+    # one process per device count; the two ways of passing the data share the two-device process
+    for count, constant_from in ((1, (10**9,)), (2, (10**9, 0))):
+        prefix = tmp_path / f"{count}"
         run = subprocess.run(
-            [sys.executable, str(script), str(out), str(count), str(constant_from)],
+            [sys.executable, str(script), str(prefix), str(count), ",".join(map(str, constant_from))],
             env=env,
             capture_output=True,
             text=True,
             timeout=240,
         )
         assert run.returncode == 0, run.stderr[-2000:]
-        assert run.stdout.split()[-2:] == [str(constant_from == 0), "sharded" if count == 2 else "<lambda>"]
-        chains[count, constant_from] = np.load(out)
+        printed = run.stdout.split()[-2 * len(constant_from) :]
+        for k, constant in enumerate(constant_from):
+            assert printed[2 * k : 2 * k + 2] == [str(constant == 0), "sharded" if count == 2 else "<lambda>"]
+            chains[count, constant] = np.load(f"{prefix}-{constant}.npy")
     np.testing.assert_allclose(chains[2, 10**9], chains[1, 10**9], rtol=1e-12, atol=0)
     np.testing.assert_allclose(chains[2, 0], chains[1, 10**9], rtol=1e-12, atol=0)
 
@@ -359,9 +380,9 @@ def _auto_problem():
     )
 
 
-def test_auto_steps_stop_once_converged_and_give_the_fixed_length_chain():
+def test_auto_steps_stop_once_converged_and_continue_one_chain():
     """steps="auto" ends with a chain ≥ 1.5 × 50 τ long after burn-in (R̂ ≤ 1.01), a whole number of blocks;
-    its chain is the one a fixed run of that many steps gives with the same seed."""
+    its blocks continue one chain, the one a fixed run gives with the same seed."""
     from brdffit.sampling._diagnostics import TAU_FACTOR, TAU_MARGIN
     from brdffit.sampling._sampler import AUTO_BLOCK, AUTO_MAX_STEPS
 
@@ -372,17 +393,22 @@ def test_auto_steps_stop_once_converged_and_give_the_fixed_length_chain():
     assert auto.diagnostics["burn"] == steps // 3
     tau = max(auto.diagnostics["autocorr_time"].values())
     assert steps - steps // 3 >= TAU_MARGIN * TAU_FACTOR * tau
-    fixed = posterior(m, "beckmann", steps=steps, walkers=8, progress=False, seed=2)
-    np.testing.assert_array_equal(auto.chain, fixed.chain)
+    # the blocks continue one chain: its first two blocks are a fixed run of that length (the whole
+    # chain against a fixed run of every step is the slow test below)
+    fixed = posterior(m, "beckmann", steps=2 * AUTO_BLOCK, walkers=8, progress=False, seed=2)
+    np.testing.assert_array_equal(auto.chain[: 2 * AUTO_BLOCK], fixed.chain)
 
 
 @pytest.mark.slow
-def test_auto_steps_stop_at_the_first_block_that_is_long_enough():
+def test_auto_steps_equal_a_fixed_run_and_stop_at_the_first_block_long_enough():
     from brdffit.sampling._diagnostics import TAU_FACTOR, TAU_MARGIN
     from brdffit.sampling._sampler import AUTO_BLOCK
 
     m = _auto_problem()
-    steps = posterior(m, "beckmann", steps="auto", walkers=8, progress=False, seed=2).diagnostics["steps"]
+    auto = posterior(m, "beckmann", steps="auto", walkers=8, progress=False, seed=2)
+    steps = auto.diagnostics["steps"]
+    fixed = posterior(m, "beckmann", steps=steps, walkers=8, progress=False, seed=2)
+    np.testing.assert_array_equal(auto.chain, fixed.chain)
     if steps > AUTO_BLOCK:  # one block fewer was not yet enough
         d = posterior(m, "beckmann", steps=steps - AUTO_BLOCK, walkers=8, progress=False, seed=2).diagnostics
         tau = max(d["autocorr_time"].values())

@@ -1,0 +1,71 @@
+"""XLA:CPU compiler options for brdffit's own compiled programs (never the caller's).
+
+XLA:CPU's MLIR "fusion emitters" take longer to compile the Levenberg–Marquardt
+programs (a vmapped ``while_loop`` around optimistix's step, with the model's
+forward and tangent passes) than its older loop emitters, for the same run
+time: compiling a first Beckmann fit took 3.5–3.7 s of backend compilation
+without them against 5.3–5.9 s with them, with warm fits of 21–24 ms either way
+(2-core CPU, jaxlib 0.10.2; ``CHANGELOG.md``).  Compilation is most of a first
+fit, of ``brdffit demo`` and of the test suite, so brdffit's fitting programs
+are compiled without them.
+
+The options are passed per program (``jax.jit(..., compiler_options=...)``),
+so the caller's own JAX programs and global flags are untouched.  They are
+decided at the first call, not at import, because asking for the backend
+starts JAX (the CLI must set its CPU device count first), and they are dropped
+when the backend is not a CPU or its XLA does not know them.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache, update_wrapper
+from typing import Any
+
+CPU_COMPILER_OPTIONS: dict[str, Any] = {"xla_cpu_use_fusion_emitters": False}
+
+
+@lru_cache(maxsize=1)
+def cpu_compiler_options() -> dict[str, Any] | None:
+    """``CPU_COMPILER_OPTIONS`` on a CPU backend whose XLA accepts them; ``None`` otherwise."""
+    import jax
+    import numpy as np
+
+    if jax.default_backend() != "cpu":
+        return None
+    try:
+        jax.jit(lambda x: x + 1.0, compiler_options=CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()
+    except Exception:  # noqa: BLE001 — an XLA without the option: compile as usual
+        return None
+    return dict(CPU_COMPILER_OPTIONS)
+
+
+class _Jit:
+    """``jax.jit(function, **kwargs)`` with ``cpu_compiler_options()``, built at the first call.
+
+    XLA takes compiler options only for a top-level program: called while another function is
+    traced (inside ``_screen``, say), the same function is jitted without them and inlined.
+    """
+
+    def __init__(self, function, kwargs):
+        self._function = function
+        self._kwargs = kwargs
+        self._top = self._nested = None
+        update_wrapper(self, function)
+
+    def __call__(self, *args, **kwargs):
+        import jax
+
+        if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves((args, kwargs))):
+            if self._nested is None:
+                self._nested = jax.jit(self._function, **self._kwargs)
+            return self._nested(*args, **kwargs)
+        if self._top is None:
+            self._top = jax.jit(self._function, compiler_options=cpu_compiler_options(), **self._kwargs)
+        return self._top(*args, **kwargs)
+
+
+def jit(function=None, **kwargs):
+    """``jax.jit`` for brdffit's programs: also usable as ``@partial(jit, static_argnums=…)``."""
+    if function is None:
+        return lambda f: _Jit(f, kwargs)
+    return _Jit(function, kwargs)
