@@ -6,10 +6,11 @@ Each measurement is a fresh process with every cache off (``BRDFFIT_CACHE_DIR=of
 no ``JAX_COMPILATION_CACHE_DIR``): it fits one model to the same file once (the
 first fit: tracing, compilation, solving) and then five more times (warm), and
 reports both times and the backend compilation time (``jax.monitoring``).  The
-baseline is the same process with ``brdffit._xla.CPU_COMPILER_OPTIONS`` emptied,
-so its programs compile with XLA:CPU's defaults (the fusion emitters on).  The
-two variants alternate, ``--runs`` times each; medians are kept.  What this
-measures is why ``brdffit/_xla.py`` exists: a first fit is mostly compilation.
+baseline is the same process with ``BRDFFIT_XLA_DEFAULTS=1``, so its programs
+compile with XLA:CPU's defaults (the fusion emitters on).  The two variants
+alternate, ``--runs`` times each; medians are kept.  It measures the trade of
+``brdffit/_xla.py``: a faster first fit (mostly compilation) against a slower
+warm one.
 """
 
 from __future__ import annotations
@@ -32,10 +33,7 @@ PROCESS = """
 import json, sys, time
 import jax.monitoring
 import brdffit
-import brdffit._xla
 
-if sys.argv[3] == "defaults":
-    brdffit._xla.CPU_COMPILER_OPTIONS.clear()
 compile_seconds = []
 jax.monitoring.register_event_duration_secs_listener(
     lambda event, seconds, **_: compile_seconds.append(seconds)
@@ -56,8 +54,9 @@ print(json.dumps({
 
 
 def measure(script: Path, data: Path, model: str, variant: str, env: dict) -> dict:
+    env = env | {"BRDFFIT_XLA_DEFAULTS": "1" if variant == "defaults" else "0"}
     out = subprocess.run(
-        [sys.executable, str(script), str(data), model, variant], env=env, capture_output=True, text=True, check=True
+        [sys.executable, str(script), str(data), model], env=env, capture_output=True, text=True, check=True
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 

@@ -1,13 +1,15 @@
 """XLA:CPU compiler options for brdffit's own compiled programs (never the caller's).
 
 XLA:CPU's MLIR "fusion emitters" take longer to compile the Levenberg–Marquardt
-programs (a vmapped ``while_loop`` around optimistix's step, with the model's
-forward and tangent passes) than its older loop emitters, for the same run
-time: compiling a first Beckmann fit took 3.5–3.7 s of backend compilation
-without them against 5.3–5.9 s with them, with warm fits of 21–24 ms either way
-(2-core CPU, jaxlib 0.10.2; ``CHANGELOG.md``).  Compilation is most of a first
-fit, of ``brdffit demo`` and of the test suite, so brdffit's fitting programs
-are compiled without them.
+programs of a single fit (a vmapped ``while_loop`` around optimistix's step,
+with the model's forward and tangent passes) than its older loop emitters.
+Compilation is most of a first fit, of ``brdffit demo`` and of the test
+suite, so the single-fit programs (``brdffit.fit``, its starts, ``evaluate``)
+are compiled without them.  The price is a slower warm fit, so the batched
+fits, whose run time dominates, keep XLA's defaults, and
+``BRDFFIT_XLA_DEFAULTS=1`` gives the defaults everywhere (for a long session
+of many fits of one model).  ``python benchmarks/bench_compile.py`` measures
+both (``docs/performance.md``).
 
 The options are passed per program (``jax.jit(..., compiler_options=...)``),
 so the caller's own JAX programs and global flags are untouched.  They are
@@ -18,6 +20,7 @@ when the backend is not a CPU or its XLA does not know them.
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache, update_wrapper
 from typing import Any
 
@@ -30,7 +33,7 @@ def cpu_compiler_options() -> dict[str, Any] | None:
     import jax
     import numpy as np
 
-    if jax.default_backend() != "cpu":
+    if os.environ.get("BRDFFIT_XLA_DEFAULTS", "") not in ("", "0") or jax.default_backend() != "cpu":
         return None
     try:
         jax.jit(lambda x: x + 1.0, compiler_options=CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()

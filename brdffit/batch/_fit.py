@@ -12,7 +12,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._numerics import float64
-from .._xla import jit
 from ..data import Measurements
 from ..fitting._checks import bounds_for, check_names
 from ..fitting._layout import Layout
@@ -225,7 +224,7 @@ def _values_in_model_order(layout: Layout, u: np.ndarray) -> np.ndarray:
     return np.stack([np.asarray(params[name]) * np.ones(u.shape[0]) for name in layout.model.param_names], axis=1)
 
 
-@partial(jit, static_argnums=0)
+@partial(jax.jit, static_argnums=0)
 def _batched_params(layout: Layout, u):
     return jax.vmap(layout.params)(u)
 

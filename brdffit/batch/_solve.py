@@ -15,7 +15,6 @@ import optimistix as optx
 
 from .. import devices
 from .._compat import result_index
-from .._xla import jit
 from ..fitting._layout import Layout, residual_function, residuals_at
 from ..fitting._lm import levenberg_marquardt
 from ._problems import Problems
@@ -58,7 +57,7 @@ def _held_residual_function(layout: Layout):
     return partial(_held_residuals, layout=layout)
 
 
-@partial(jit, static_argnums=(0, 3, 4, 5))
+@partial(jax.jit, static_argnums=(0, 3, 4, 5))
 def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
     """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
 
@@ -130,7 +129,7 @@ def normal_matrix_function(layout: Layout):
     return partial(_normal_matrices, layout)
 
 
-@partial(jit, static_argnums=0)
+@partial(jax.jit, static_argnums=0)
 def _normal_matrices(layout: Layout, q, args):
     """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
     natural = replace(layout, natural=True)

@@ -10,7 +10,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._xla import jit
 from ..fitting._layout import Layout
 from ..fitting._residuals import residual_vector
 from ..fitting._starts import nonnegative_pair, shape_from_sigma, starting_shapes
@@ -36,7 +35,7 @@ def _shape_grid(
     return [{**model.defaults(), **shape, **weights, **fix} for shape in grid]
 
 
-@partial(jit, static_argnums=(0, 1))
+@partial(jax.jit, static_argnums=(0, 1))
 def _score_grid(model: Model, logarithmic: bool, shapes, wi, wo, y, factor, offset, slope):
     """For each problem and grid shape: (kd, ks) per channel and the cost of that start.
 

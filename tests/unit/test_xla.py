@@ -39,3 +39,10 @@ def test_the_decorator_form():
         return x**n
 
     assert float(power(jnp.asarray(3.0), 2)) == 9.0
+
+
+def test_brdffit_xla_defaults_turns_the_options_off(monkeypatch):
+    monkeypatch.setenv("BRDFFIT_XLA_DEFAULTS", "1")
+    assert _xla.cpu_compiler_options.__wrapped__() is None
+    monkeypatch.setenv("BRDFFIT_XLA_DEFAULTS", "0")
+    assert _xla.cpu_compiler_options.__wrapped__() == _xla.CPU_COMPILER_OPTIONS
