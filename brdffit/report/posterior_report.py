@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._format import decimal_place, format_at, scientific, value_with_error
+from .._format import MAX_DECIMALS, decimal_place, format_at, scientific, value_with_error
 from ..data import Measurements
 from ..io._atomic import atomic_folder
 from .json import write_json
@@ -82,6 +82,16 @@ def _png(figure) -> bytes:
     return buffer.getvalue()
 
 
+def _title_format(spread: float) -> str:
+    """A format for a corner title: the decimal place of ``decimal_place(spread)`` (``brdffit._format``)."""
+    place = decimal_place(spread)
+    if place is None:
+        return ".4g"
+    if place > MAX_DECIMALS:
+        return ".2e"
+    return f".{max(place, 0)}f"  # above the units, a title keeps its whole digits
+
+
 def _figures(post, measurements: Measurements) -> dict[str, bytes]:
     import matplotlib
 
@@ -104,7 +114,8 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
         truth_color="C1",
         quantiles=[0.16, 0.5, 0.84],
         show_titles=True,
-        title_fmt=".4g",
+        # each title's median and ± rounded to two digits of that parameter's posterior spread
+        title_fmt=[_title_format(float(np.std(samples[:, k], ddof=1))) for k in range(samples.shape[1])],
     )
     fig.suptitle("posterior (orange: Levenberg–Marquardt optimum)", y=1.02)
     figures["corner.png"] = _png(fig)
