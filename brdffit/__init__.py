@@ -60,7 +60,10 @@ _LOCATIONS = {
         ),
         ".fitting",
     ),
-    **dict.fromkeys(("MeasurementFileError", "read_csv", "read_instrument", "write_csv"), ".io"),
+    **dict.fromkeys(
+        ("MeasurementFileError", "read_csv", "read_instrument", "read_measurements", "write_csv", "write_measurements"),
+        ".io",
+    ),
     **dict.fromkeys(("Posterior", "Prior", "posterior"), ".sampling"),
 }
 
@@ -89,7 +92,14 @@ if TYPE_CHECKING:  # the same names for type checkers and the API pages (static 
         fit,
         least_squares,
     )
-    from .io import MeasurementFileError, read_csv, read_instrument, write_csv
+    from .io import (
+        MeasurementFileError,
+        read_csv,
+        read_instrument,
+        read_measurements,
+        write_csv,
+        write_measurements,
+    )
     from .models import seed
     from .sampling import Posterior, Prior, posterior
 
@@ -133,7 +143,9 @@ __all__ = [
     "MeasurementFileError",
     "read_csv",
     "read_instrument",
+    "read_measurements",
     "write_csv",
+    "write_measurements",
     "Comparison",
     "FitError",
     "FitResult",

@@ -73,6 +73,15 @@ def format_at(x: float, place: int | None, sci: bool | None = None) -> str:
     return f"{x:.{place}f}"
 
 
+def rounded_to(spread: float | None, *extremes: float, digits: int = ERROR_DIGITS):
+    """A formatter of numbers to ``digits`` significant digits of ``spread`` (an error, a posterior's
+    standard deviation), in the one notation that the largest of ``extremes`` reads best in, so that
+    an estimate, its interval and its spread printed side by side share their decimal place."""
+    place = decimal_place(spread, digits)
+    sci = scientific(max((abs(float(x)) for x in extremes), default=0.0), place)
+    return lambda x: format_at(x, place, sci)
+
+
 def round_to_error(value: float, error: float | None, digits: int = ERROR_DIGITS) -> tuple[str, str | None]:
     """``(value, error)`` as text: the error to ``digits`` significant digits, the value to the same place.
 

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import _html
-from .._format import decimal_place, format_at, scientific
+from .._format import rounded_to
 from ..models import Model
 
 
@@ -107,11 +107,9 @@ class BatchResult:
                 continue
             finite = e[np.isfinite(e)]
             error = float(np.median(finite)) if finite.size else None
-            place = decimal_place(error)
             quantiles = [float(np.median(v)), float(np.quantile(v, 0.05)), float(np.quantile(v, 0.95))]
-            sci = scientific(max(abs(q) for q in quantiles), place)
-            texts = [format_at(q, place, sci) for q in quantiles]
-            rows.append((name, *texts, "—" if error is None else format_at(error, place, sci)))
+            at = rounded_to(error, *quantiles)
+            rows.append((name, *(at(q) for q in quantiles), "—" if error is None else at(error)))
         return rows
 
     def __repr__(self) -> str:

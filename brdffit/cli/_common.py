@@ -55,12 +55,26 @@ def configure_cpu_devices() -> None:
         raise SystemExit(fail(f"BRDFFIT_CPU_DEVICES={text!r}: expected a whole number ≥ 1")) from None
 
 
-def read(path, fmt):
-    from ..io import read_csv, read_instrument
+def read(path, fmt="auto"):
+    """A measurement file in format ``fmt`` (``auto``: recognised from its first bytes and extension)."""
+    from ..io import read_measurements
 
-    if fmt == "csv" and Path(path).suffix.lower() == ".binary":
-        fmt = "merl"  # a MERL file, recognised by its suffix
-    return read_csv(path) if fmt == "csv" else read_instrument(path, fmt)
+    return read_measurements(path, fmt)
+
+
+def add_format_argument(parser, flag="--format", dest=None, what="input") -> None:
+    """``--format`` with every format brdffit reads (``brdffit/io/formats.py``), default ``auto``."""
+    from ..io import FORMATS
+
+    names = [name for name, f in FORMATS.items() if what == "input" or f.writer is not None]
+    parser.add_argument(
+        flag,
+        dest=dest,
+        default="auto",
+        choices=["auto", *names],
+        help=f"{what} format (default auto: "
+        + ("from the file's first bytes and extension)" if what == "input" else "from the extension)"),
+    )
 
 
 def bounds(items) -> dict:

@@ -1,33 +1,43 @@
-"""``brdffit convert``: convert an instrument file into brdffit's CSV."""
+"""``brdffit convert``: convert a measurement file between any two formats brdffit reads and writes."""
 
 from __future__ import annotations
 
+from ._common import add_format_argument
+
 NAME = "convert"
-HELP = "convert an instrument file into brdffit's CSV"
+HELP = "convert a measurement file between formats (CSV, ASTM, ALTA, Zemax, UTIA, …)"
 
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..io import FORMATS
-
-    convert = commands.add_parser(NAME, help=HELP)
-    convert.add_argument("input", help="instrument file")
-    convert.add_argument("output", help="CSV to write")
-    convert.add_argument(
-        "--from",
-        dest="input_format",
-        default="lumos",
-        choices=sorted(FORMATS),
-        help="input convention (default lumos: zenith named phi, signed in-plane zenith)",
+    convert = commands.add_parser(
+        NAME,
+        help=HELP,
+        description="Read IN in any format brdffit reads and write OUT in a format it writes; each is recognised "
+        "from the file (IN) or the extension (OUT) unless --from / --to name it.",
     )
+    convert.add_argument("input", help="measurement file to read")
+    convert.add_argument("output", help="file to write (never the input; an existing file only with --force)")
+    add_format_argument(convert, "--from", "input_format", "input")
+    add_format_argument(convert, "--to", "output_format", "output")
     convert.add_argument("--force", action="store_true", help="replace an existing output file")
     convert.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from ..io import read_instrument, write_csv
+    from ..io import FORMATS, detect, write_measurements
+    from ._common import read
 
-    measurements = read_instrument(args.input, args.input_format)
-    write_csv(measurements, args.output, overwrite=args.force)
-    print(f"wrote {args.output}: {len(measurements)} samples from {args.input} ({args.input_format} format)")
+    measurements = read(args.input, args.input_format)
+    source = measurements.metadata.get("format") or (
+        detect(args.input).name if args.input_format == "auto" else args.input_format
+    )
+    target = detect(args.output, for_writing=True) if args.output_format == "auto" else FORMATS[args.output_format]
+    write_measurements(measurements, args.output, target.name, overwrite=args.force)
+    kind = "RGB" if measurements.channels == 3 else "mono"
+    print(f"wrote {args.output}: {len(measurements)} {kind} samples from {args.input} ({source} → {target.name})")
+    dropped = [name for name in ("stderr", "weight") if getattr(measurements, name) is not None]
+    lost = [name for name in dropped if name not in target.keeps]
+    if lost:
+        print(f"note: {target.title} files hold no {' or '.join(lost)}: not written")
     return 0

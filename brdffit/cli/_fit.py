@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ._common import check_output, fail, fit_arguments, read
+from ._common import add_format_argument, check_output, fail, fit_arguments, read
 
 NAME = "fit"
 HELP = "fit a model (or several, ranked) to a measurement file"
@@ -13,7 +13,6 @@ HELP = "fit a model (or several, ranked) to a measurement file"
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
     from ..fitting import LOSS_HELP, LOSSES
-    from ..io import FORMATS
 
     fit = commands.add_parser(
         NAME,
@@ -21,7 +20,7 @@ def add_parser(commands, config_defaults=None) -> None:
         description="Fit BRDF models by Levenberg–Marquardt. Prints an lmfit-style report; exit code 3 "
         "when the fit does not converge (the JSON is still written).",
     )
-    fit.add_argument("file", help="measurement CSV (or an instrument file with --format)")
+    fit.add_argument("file", help="measurement file: brdffit CSV or any format of --format")
     fit.add_argument("--config", help="TOML file with a [fit] table (flags override it), e.g. configs/ngan2005.toml")
     fit.add_argument(
         "--model",
@@ -43,7 +42,7 @@ def add_parser(commands, config_defaults=None) -> None:
     fit.add_argument("--theta-max", type=float, default=None, help="ignore samples with θi or θo above (degrees)")
     fit.add_argument("--retro-hole", type=float, default=None, help="ignore samples with ωi, ωo closer than (degrees)")
     fit.add_argument("--max-steps", type=int, default=500, help="solver step limit (default 500)")
-    fit.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    add_format_argument(fit)
     fit.add_argument("--json", help="write the result as JSON")
     fit.add_argument("--plot", help="write a PNG of the fitted in-plane slices over the data")
     fit.add_argument("--force", action="store_true", help="replace existing output files")

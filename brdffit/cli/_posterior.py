@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ._common import check_output, fail, key_values, read
+from ._common import add_format_argument, check_output, fail, key_values, read
 
 NAME = "posterior"
 HELP = "sample the posterior (emcee) and write a report"
@@ -23,7 +23,6 @@ def _steps(text: str):
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..io import FORMATS
     from ..sampling import LIKELIHOODS
 
     post = commands.add_parser(
@@ -32,7 +31,7 @@ def add_parser(commands, config_defaults=None) -> None:
         description="Sample the posterior of a model with emcee (jitted JAX log-probability). Exit code 3 "
         "when the chain has not converged (shorter than 50 τ, or R̂ > 1.01).",
     )
-    post.add_argument("file", help="measurement CSV (or an instrument file with --format)")
+    post.add_argument("file", help="measurement file: brdffit CSV or any format of --format")
     post.add_argument("--config", help="TOML file with a [posterior] table (flags override it)")
     post.add_argument("--model", required=False, default=None, help="model or mixture (required)")
     post.add_argument(
@@ -61,7 +60,7 @@ def add_parser(commands, config_defaults=None) -> None:
     post.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     post.add_argument("--theta-max", type=float, default=None, help="ignore samples with θ above (degrees)")
     post.add_argument("--retro-hole", type=float, default=None, help="ignore samples with ωi, ωo closer than")
-    post.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    add_format_argument(post)
     post.add_argument("--report", help="report folder to write (never replaced without --force)")
     post.add_argument("--json", help="write summary.json here too")
     post.add_argument("--force", action="store_true", help="replace existing outputs")

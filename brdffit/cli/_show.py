@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import read
+from ._common import add_format_argument, read
 
 NAME = "show"
 HELP = "summarise a measurement file and plot its in-plane slices"
@@ -12,11 +12,9 @@ HELP = "summarise a measurement file and plot its in-plane slices"
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..io import FORMATS
-
     show = commands.add_parser(NAME, help=HELP)
-    show.add_argument("file", help="measurement CSV (or an instrument file with --format)")
-    show.add_argument("--format", default="csv", choices=["csv", *FORMATS], help="input format (default csv)")
+    show.add_argument("file", help="measurement file: brdffit CSV or any format of --format")
+    add_format_argument(show)
     show.add_argument("--plot", help="PNG to write (default: FILE's name with .slices.png, here)")
     show.add_argument("--no-plot", action="store_true", help="print the summary only")
     show.set_defaults(run=run)

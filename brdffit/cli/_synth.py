@@ -36,9 +36,9 @@ def add_parser(commands, config_defaults=None) -> None:
     synth.add_argument(
         "--material",
         default=None,
-        metavar="NAME",
+        metavar="NAME|FILE",
         help="measure a real material instead of a model: an NBRDF network, e.g. merl/blue-acrylic "
-        "(RGB; see brdffit.datasets.names())",
+        "(see brdffit.datasets.names()), or a MERL .binary, UTIA .bin or RGL .bsdf file (RGB)",
     )
     synth.add_argument(
         "--design",
@@ -82,6 +82,8 @@ def add_parser(commands, config_defaults=None) -> None:
 
 
 def run(args) -> int:
+    import numpy as np
+
     import data_synth
 
     from ..io import write_csv
@@ -113,14 +115,27 @@ def run(args) -> int:
             "outliers, outlier_scale"
         ) from None
     if args.material:
+        from pathlib import Path
+
         from ..datasets import synthesize_material
 
-        measurements = synthesize_material(args.material, design, noise, seed=args.seed)
+        kind = "NBRDF"
+        material = args.material
+        if Path(material).is_file():  # a MERL, UTIA or RGL table rather than a named network
+            from ..io.tables import load_table
+
+            material = load_table(material)
+            kind = f"{material.format} table"
+        measurements = synthesize_material(material, design, noise, seed=args.seed)
+        finite = np.all(np.isfinite(np.reshape(measurements.values, (len(measurements), -1))), axis=1)
+        if not finite.all():  # cells a table lacks (MERL's missing measurements)
+            measurements = measurements.select(finite)
         write_csv(measurements, args.out, overwrite=args.force)
         if not args.quiet:
+            skipped = f" ({int((~finite).sum())} directions without a table value left out)" if not finite.all() else ""
             print(
                 f"wrote {args.out}: {len(measurements)} RGB samples of {measurements.metadata['material']} "
-                f"(NBRDF), {args.design} design, noise {noise.describe() or 'none'}, seed {args.seed}"
+                f"({kind}), {args.design} design, noise {noise.describe() or 'none'}, seed {args.seed}{skipped}"
             )
         return 0
     measurements = data_synth.synthesize(model, params, design, noise, seed=args.seed)

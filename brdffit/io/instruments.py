@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..data import Measurements
+from ._text import number as parse_number
 from .csv import MeasurementFileError
 
 
@@ -51,12 +52,7 @@ def read_lumos(path) -> Measurements:
             )
         row = []
         for index, cell in enumerate(cells, 1):
-            try:
-                value = float(cell)
-            except ValueError:
-                raise MeasurementFileError(path, number, index, f"cannot read {cell!r} as a number") from None
-            if not np.isfinite(value):
-                raise MeasurementFileError(path, number, index, f"{cell} is not finite")
+            value = parse_number(path, number, index, cell)
             if index in (1, 3) and abs(value) > 90.0:
                 raise MeasurementFileError(path, number, index, f"zenith {cell} is outside [-90, 90] degrees")
             row.append(value)
@@ -82,11 +78,9 @@ def read_merl_binary(path) -> Measurements:
     return read_merl_measurements(path)
 
 
-FORMATS = {"lumos": read_lumos, "merl": read_merl_binary}
-
-
 def read_instrument(path, format: str) -> Measurements:
-    """Read ``path`` written in instrument ``format`` (one of ``FORMATS``)."""
-    if format not in FORMATS:
-        raise ValueError(f"unknown input format {format!r}; known formats: {', '.join(FORMATS)}")
-    return FORMATS[format](path)
+    """Read ``path`` in ``format``, a name of ``brdffit.io.FORMATS`` (``brdffit.read_measurements`` also
+    recognises the format itself)."""
+    from .formats import format_named
+
+    return format_named(format).read(path)

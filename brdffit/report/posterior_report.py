@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._format import MAX_DECIMALS, decimal_place, format_at, scientific, value_with_error
+from .._format import MAX_DECIMALS, decimal_place, rounded_to, value_with_error
 from ..data import Measurements
 from ..io._atomic import atomic_folder
 from .json import write_json
@@ -218,9 +218,7 @@ def _html(post, measurements, figures, summary_text) -> str:
     for name in post.sample_names:
         s = summary[name]
         # every number for the reader is rounded to two significant digits of the posterior's spread
-        place = decimal_place(s["std"])
-        sci = scientific(max(abs(s["q2.5"]), abs(s["q97.5"])), place)
-        at = lambda x, place=place, sci=sci: format_at(x, place, sci)  # noqa: E731
+        at = rounded_to(s["std"], s["q2.5"], s["q97.5"])
         lm = (
             "—"
             if name not in post.fit.values
@@ -243,9 +241,7 @@ def _html(post, measurements, figures, summary_text) -> str:
         )
     conventions = []
     for r in roughness_conventions(post):
-        place = decimal_place(0.5 * (r["q84"] - r["q16"]))
-        sci = scientific(max(abs(r["q2.5"]), abs(r["q97.5"])), place)
-        at = lambda x, place=place, sci=sci: format_at(x, place, sci)  # noqa: E731
+        at = rounded_to(0.5 * (r["q84"] - r["q16"]), r["q2.5"], r["q97.5"])
         conventions.append(
             [
                 r["parameter"],

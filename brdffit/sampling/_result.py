@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from .. import _html
-from .._format import decimal_place, format_at, scientific, value_with_error
+from .._format import rounded_to, value_with_error
 from ..fitting import FitResult
 from ._diagnostics import QUANTILES
 
@@ -38,13 +39,15 @@ class Posterior:
     def converged(self) -> bool:
         return bool(self.diagnostics["converged"])
 
-    @property
+    @cached_property
     def samples(self) -> np.ndarray:
-        """(n, P) samples after burn-in and thinning, derived weights appended."""
+        """(n, P) samples after burn-in and thinning, derived weights appended (read-only, computed once)."""
         flat = self.chain[self.burn :: self.thin].reshape(-1, self.chain.shape[2])
         if self.derived:
             weights = [i for i, n in enumerate(self.names) if n.startswith("w_")]
             flat = np.column_stack([flat, 1.0 - flat[:, weights].sum(axis=1)])
+        flat = np.array(flat)  # its own copy: the chain's slices stay the chain's
+        flat.setflags(write=False)
         return flat
 
     @property
@@ -160,11 +163,7 @@ class Posterior:
             median = float(np.median(draws))
             low68, high68 = self.interval(name, 0.68)
             low95, high95 = self.interval(name, 0.95)
-            place = decimal_place(float(draws.std(ddof=1)) if draws.size > 1 else None)
-            sci = scientific(max(abs(low95), abs(high95)), place)
-
-            def at(x, place=place, sci=sci):
-                return format_at(x, place, sci)
+            at = rounded_to(float(draws.std(ddof=1)) if draws.size > 1 else None, low95, high95)
 
             if name not in self.fit.values:  # ln_sigma: sampled here, not a parameter of the fit
                 lm = "—"

@@ -87,7 +87,7 @@ def test_synth_designs_rgb_and_show_without_in_plane_samples(tmp_path, capsys, d
 def test_convert_instrument_file(tmp_path, capsys):
     out_csv = tmp_path / "chassis.csv"
     code, out, _ = run(capsys, "convert", str(DATA / "starlink_chassis_brdf.csv"), str(out_csv))
-    assert code == 0 and "724 samples" in out
+    assert code == 0 and "724 mono samples" in out
     m = brdffit.read_csv(out_csv)
     assert len(m) == 724 and m.metadata["format"] == "lumos"
     code, out, _ = run(capsys, "show", str(out_csv), "--no-plot")

@@ -121,7 +121,7 @@ def test_instrument_import_of_the_starlink_file():
         peak = np.argmax(m.values[pick])
         assert m.theta_o[pick][peak] == pytest.approx(theta, abs=1.0)
         assert np.mod(m.phi_o[pick][peak] - m.phi_i[pick][peak], 360) == pytest.approx(180)
-    with pytest.raises(ValueError, match="unknown input format 'scatter'"):
+    with pytest.raises(ValueError, match="unknown format 'scatter'"):
         brdffit.read_instrument(path, "scatter")
 
 

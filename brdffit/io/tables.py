@@ -1,0 +1,66 @@
+"""Tabulated materials (MERL, UTIA and RGL files) as things a virtual gonioreflectometer measures.
+
+``load_table(path)`` recognises the file (``brdffit/io/formats.py``) and
+returns a ``TabulatedMaterial`` whose ``evaluate(θi, φi, θo, φo)`` (degrees)
+is the file's own interpolation: MERL's nearest cell (``BRDFRead.cpp``),
+UTIA's quadrilinear lookup, or Mitsuba's ``measured`` evaluation of an RGL
+file (spectra as linear sRGB).  ``brdffit.datasets.measure`` and ``brdffit
+synth --material FILE`` sample it on any design, as they do an NBRDF network.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._angles import directions_from_degrees
+
+
+@dataclass(frozen=True, eq=False)
+class TabulatedMaterial:
+    """A measured material held as a table: ``table.lookup(ωi, ωo)`` gives f_r (…, channels)."""
+
+    table: Any
+    format: str
+    source: str
+
+    def evaluate(self, theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
+        """Linear RGB f_r (n, 3) in 1/sr at angles in degrees; NaN where the table has no value."""
+        wi, wo = directions_from_degrees(*(np.asarray(a, float).ravel() for a in (theta_i, phi_i, theta_o, phi_o)))
+        values = np.asarray(self.table.lookup(wi, wo), np.float64)
+        if getattr(self.table, "spectral", False):
+            from .colour import spectra_to_linear_srgb
+
+            values = spectra_to_linear_srgb(self.table.wavelengths, values)
+        return values
+
+    def describe(self) -> dict[str, Any]:
+        """What ``brdffit.datasets.measure`` records in the measurements' metadata."""
+        return {"material": Path(self.source).name, "material_source": self.source, "material_format": self.format}
+
+
+def load_table(path) -> TabulatedMaterial:
+    """The tabulated material in ``path`` (a MERL ``.binary``, UTIA ``.bin`` or RGL ``.bsdf`` file)."""
+    from .formats import detect
+
+    found = detect(path).name
+    if found == "merl":
+        from .merl import read_merl
+
+        table = read_merl(path)
+    elif found == "utia":
+        from .utia import read_utia_table
+
+        table = read_utia_table(path)
+    elif found == "rgl":
+        from .rgl import read_rgl_table
+
+        table = read_rgl_table(path)
+    else:
+        raise ValueError(
+            f"{path}: a {found} file is a list of samples, not a table; --material takes MERL, UTIA or RGL"
+        )
+    return TabulatedMaterial(table, found, str(path))

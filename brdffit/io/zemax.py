@@ -1,0 +1,266 @@
+"""Zemax / Radiant Zemax tabular BSDF files (the "BSDF Data Interchange" text format, ``.bsdf``).
+
+As the specification (Radiant Zemax, "BSDF Data Interchange File Format
+Specification", R. Rykowski 2008; Zemax "Tabular BSDF data file format")
+lays it out, and libbsdf (``Reader/ZemaxBsdfReader.cpp``) and Ansys'
+``BSDF_converter.py`` read it:
+
+    Source  Measured
+    Symmetry  PlaneSymmetrical
+    SpectralContent  Monochrome
+    ScatterType  BRDF
+    SampleRotation  1
+    0
+    AngleOfIncidence  2
+    15 30
+    ScatterAzimuth 3
+    0 90 180
+    ScatterRadial 4
+    0 5 10 20
+
+    Monochrome
+    DataBegin
+    TIS 0.13
+    <one row per azimuth, one column per radial angle>   (a block per rotation, then per incidence)
+    DataEnd
+
+* Angles in degrees.  ``AngleOfIncidence`` is θi, ``SampleRotation`` the
+  sample's rotation, read as φi (a rotated sample seen from a fixed source).
+* ``ScatterRadial`` is the angle from the specular direction and
+  ``ScatterAzimuth`` the angle about it, 0° pointing from the specular
+  direction towards the surface normal, counter-clockwise (towards +y for
+  φi = 0).  With ωr the mirror of ωi, X = (cos θi, 0, sin θi) and Y = (0, 1, 0)
+  rotated by φi about the normal,
+
+      ωo = sin r cos a · X + sin r sin a · Y + cos r · ωr.
+
+* Cells whose direction is below the surface (written as 0) are not read,
+  nor the copies of the specular value (radial 0) on every azimuth's row;
+  ``PlaneSymmetrical`` files hold azimuths 0–180°, read as they are (the
+  mirror half is not invented).  The ``TIS`` of each block goes into the
+  metadata.  Only ``ScatterType BRDF`` and ``SpectralContent Monochrome`` are
+  read; XYZ files are refused with a clear message.
+
+The writer needs measurements on a grid of this format (every incidence and
+rotation × every azimuth × every radial angle above the surface), as a file
+read here is; it writes 0 below the surface and computes each block's TIS
+as 0 (unknown) unless the metadata holds the file's own.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..data import Measurements
+from ._atomic import atomic_write
+from ._text import degrees_from_vectors, fixed, number, read_lines
+from .csv import MeasurementFileError
+
+LISTS = ("SampleRotation", "AngleOfIncidence", "ScatterAzimuth", "ScatterRadial")
+SYMMETRIES = {
+    "planesymmetrical": "PlaneSymmetrical",
+    "asymmetrical": "Asymmetrical",
+    "asymmetrical4d": "ASymmetrical4D",
+}
+_DECIMALS = 6  # grid angles are identified to a micro-degree when writing
+
+
+class _Tokens:
+    """The file's whitespace-separated words with their line and column, ``#`` lines dropped."""
+
+    def __init__(self, path, lines):
+        self.path = path
+        self.items = []
+        for line_number, line in enumerate(lines, 1):
+            if line.lstrip().startswith("#"):
+                continue
+            column = 0
+            for word in line.split():
+                column = line.index(word, column) + 1
+                self.items.append((word, line_number, column))
+                column += len(word) - 1
+        self.position = 0
+        self.last_line = max(len(lines), 1)
+
+    def peek(self) -> str | None:
+        return self.items[self.position][0] if self.position < len(self.items) else None
+
+    def next(self, what: str):
+        if self.position >= len(self.items):
+            raise MeasurementFileError(self.path, self.last_line, 0, f"the file ends where {what} should be")
+        item = self.items[self.position]
+        self.position += 1
+        return item
+
+    def number(self, what: str) -> float:
+        word, line, column = self.next(what)
+        return number(self.path, line, column, word)
+
+    def count(self, what: str) -> int:
+        word, line, column = self.next(what)
+        if not word.isdigit() or int(word) < 1:
+            raise MeasurementFileError(self.path, line, column, f"{what} must be a count ≥ 1, not {word!r}")
+        return int(word)
+
+    def expect(self, keyword: str):
+        word, line, column = self.next(keyword)
+        if word.lower() != keyword.lower():
+            raise MeasurementFileError(self.path, line, column, f"expected {keyword}, found {word!r}")
+        return line
+
+
+def specular_frame(theta_i, phi_i):
+    """(X, Y, ωr) of the specular frame, each (n, 3), for incidence θi, φi in degrees."""
+    t, p = np.radians(theta_i), np.radians(phi_i)
+    cp, sp = np.cos(p), np.sin(p)
+    x = np.stack([np.cos(t) * cp, np.cos(t) * sp, np.sin(t)], axis=-1)
+    y = np.stack([-sp, cp, np.zeros_like(t)], axis=-1)
+    r = np.stack([-np.sin(t) * cp, -np.sin(t) * sp, np.cos(t)], axis=-1)
+    return x, y, r
+
+
+def read_zemax(path) -> Measurements:
+    """Read a Zemax tabular BSDF file (see the module docstring)."""
+    path = Path(path)
+    tokens = _Tokens(path, read_lines(path))
+    header: dict[str, str] = {}
+    lists: dict[str, np.ndarray] = {}
+    while tokens.peek() is not None and tokens.peek().lower() not in ("monochrome", "tristimulusx", "databegin"):
+        word, line, column = tokens.next("a keyword")
+        key = next((k for k in LISTS if k.lower() == word.lower()), None)
+        if key is not None:
+            n = tokens.count(f"the number of {key} angles")
+            lists[key] = np.array([tokens.number(f"{key} angle {k + 1} of {n}") for k in range(n)])
+        elif word.lower() in ("source", "symmetry", "spectralcontent", "scattertype"):
+            header[word.lower()] = tokens.next(f"the value of {word}")[0]
+        else:
+            raise MeasurementFileError(path, line, column, f"unknown keyword {word!r} in a Zemax BSDF header")
+    for key in LISTS[1:]:
+        if key not in lists:
+            raise MeasurementFileError(path, tokens.last_line, 0, f"no {key} list: not a complete Zemax BSDF header")
+    rotations = lists.get("SampleRotation", np.zeros(1))
+    spectral = header.get("spectralcontent", "Monochrome")
+    if spectral.lower() != "monochrome":
+        raise MeasurementFileError(path, 1, 0, f"SpectralContent {spectral}: brdffit reads Monochrome Zemax files")
+    scatter = header.get("scattertype", "BRDF")
+    if scatter.upper() != "BRDF":
+        raise MeasurementFileError(path, 1, 0, f"ScatterType {scatter}: brdffit reads reflection (BRDF) data")
+    if tokens.peek() is not None and tokens.peek().lower() == "monochrome":
+        tokens.next("Monochrome")
+    tokens.expect("DataBegin")
+    incidences, azimuths, radials = lists["AngleOfIncidence"], lists["ScatterAzimuth"], lists["ScatterRadial"]
+    if np.any((incidences < 0) | (incidences >= 90)):
+        raise MeasurementFileError(path, 1, 0, "AngleOfIncidence values must lie in [0, 90) degrees")
+    table = np.empty((len(rotations), len(incidences), len(azimuths), len(radials)))
+    tis = np.empty((len(rotations), len(incidences)))
+    for r in range(len(rotations)):
+        for i in range(len(incidences)):
+            block = f"block {r * len(incidences) + i + 1} (rotation {rotations[r]:g}°, incidence {incidences[i]:g}°)"
+            tokens.expect("TIS")
+            tis[r, i] = tokens.number(f"the TIS of {block}")
+            for a in range(len(azimuths)):
+                for k in range(len(radials)):
+                    table[r, i, a, k] = tokens.number(f"value {k + 1} of row {a + 1} of {block}")
+    tokens.expect("DataEnd")
+    rot, inc, azi, rad = np.meshgrid(rotations, incidences, azimuths, radials, indexing="ij")
+    x, y, mirror = specular_frame(inc.ravel(), rot.ravel())
+    r, a = np.radians(rad.ravel())[:, None], np.radians(azi.ravel())[:, None]
+    wo = np.sin(r) * np.cos(a) * x + np.sin(r) * np.sin(a) * y + np.cos(r) * mirror
+    # the specular direction (radial 0) is one measurement, repeated on every azimuth's row: read it once
+    first_azimuth = np.arange(len(azimuths))[None, None, :, None] == 0
+    repeated = ((rad == 0) & ~first_azimuth).ravel()
+    above = (wo[:, 2] > 1e-12) & ~repeated
+    theta_o, phi_o = degrees_from_vectors(wo[above])
+    metadata = {
+        "format": "zemax",
+        "converted_from": path.name,
+        "zemax_symmetry": header.get("symmetry", ""),
+        "zemax_tis": {
+            f"{rotations[r]:g},{incidences[i]:g}": float(tis[r, i])
+            for r in range(len(rotations))
+            for i in range(len(incidences))
+        },
+    }
+    return Measurements._adopt(
+        inc.ravel()[above],
+        np.mod(rot.ravel()[above], 360.0),
+        theta_o,
+        phi_o,
+        table.ravel()[above],
+        metadata=metadata,
+        source=str(path),
+    )
+
+
+def scatter_angles(measurements: Measurements):
+    """(radial, azimuth) in degrees of every sample in the specular frame of its incidence."""
+    x, y, mirror = specular_frame(measurements.theta_i, measurements.phi_i)
+    _, wo = measurements.directions()
+    radial = np.degrees(np.arccos(np.clip(np.sum(wo * mirror, axis=1), -1.0, 1.0)))
+    azimuth = np.mod(np.degrees(np.arctan2(np.sum(wo * y, axis=1), np.sum(wo * x, axis=1))), 360.0)
+    azimuth[np.isclose(radial, 0.0, atol=1e-9)] = 0.0  # the specular direction itself has no azimuth
+    return radial, azimuth
+
+
+def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) -> Path:
+    """Write mono ``measurements`` on a Zemax grid as a tabular BSDF file, atomically (module docstring)."""
+    path = Path(path)
+    if measurements.channels != 1:
+        raise ValueError(f"{path}: Zemax tabular BSDF files hold one channel (Monochrome); these measurements are RGB")
+    radial, azimuth = scatter_angles(measurements)
+    radial, azimuth = np.round(radial, _DECIMALS), np.mod(np.round(azimuth, _DECIMALS), 360.0)
+    specular = radial == 0.0
+    keys = [
+        np.round(np.mod(measurements.phi_i, 360.0), _DECIMALS),
+        np.round(measurements.theta_i, _DECIMALS),
+        azimuth,
+        radial,
+    ]
+    axes = [np.unique(k) for k in keys]
+    axes[2] = np.unique(azimuth[~specular]) if (~specular).any() else np.zeros(1)
+    cells = int(np.prod([len(a) for a in axes], dtype=float))
+    if cells > 10 * len(measurements) + 1000:  # scattered samples: their grid would be mostly holes
+        raise ValueError(
+            f"{path}: the measurements are not on a Zemax grid (their angles span "
+            f"{' × '.join(str(len(a)) for a in axes)} rotation × incidence × azimuth × radial values "
+            f"for {len(measurements)} samples)"
+        )
+    table = np.full([len(a) for a in axes], np.nan)
+    r, i, k = (np.searchsorted(axes[n], keys[n]) for n in (0, 1, 3))
+    table[r[~specular], i[~specular], np.searchsorted(axes[2], azimuth[~specular]), k[~specular]] = measurements.values[
+        ~specular
+    ]
+    for rr, ii, kk, value in zip(r[specular], i[specular], k[specular], measurements.values[specular]):
+        table[rr, ii, :, kk] = value  # the specular value on every azimuth's row, as the format repeats it
+    rot, inc, azi, rad = np.meshgrid(*axes, indexing="ij")
+    x, y, mirror = specular_frame(inc.ravel(), rot.ravel())
+    rr, aa = np.radians(rad.ravel())[:, None], np.radians(azi.ravel())[:, None]
+    below = (np.sin(rr) * np.cos(aa) * x + np.sin(rr) * np.sin(aa) * y + np.cos(rr) * mirror)[:, 2] <= 1e-12
+    flat = table.ravel()
+    missing = np.isnan(flat) & ~below
+    if missing.any():
+        raise ValueError(
+            f"{path}: the measurements are not on a Zemax grid ({' × '.join(str(len(a)) for a in axes)} rotation × "
+            f"incidence × azimuth × radial angles, {int(missing.sum())} cells above the surface without a sample)"
+        )
+    flat[below & np.isnan(flat)] = 0.0
+    table = flat.reshape(table.shape)
+    tis = measurements.metadata.get("zemax_tis", {}) if isinstance(measurements.metadata.get("zemax_tis"), dict) else {}
+    symmetry = SYMMETRIES.get(str(measurements.metadata.get("zemax_symmetry", "")).lower())
+    symmetry = symmetry or ("ASymmetrical4D" if len(axes[0]) > 1 else "Asymmetrical")
+    protect = [measurements.source] if measurements.source else []
+    with atomic_write(path, overwrite=overwrite, protect=protect) as stream:
+        stream.write("Source\tMeasured\n")
+        stream.write(f"Symmetry\t{symmetry}\nSpectralContent\tMonochrome\nScatterType\tBRDF\n")
+        for name, axis in zip(LISTS, axes):
+            stream.write(f"{name}\t{len(axis)}\n" + "\t".join(fixed(v) for v in axis) + "\n")
+        stream.write("\nMonochrome\nDataBegin\n")
+        for r, rotation in enumerate(axes[0]):
+            for i, incidence in enumerate(axes[1]):
+                stream.write(f"TIS {fixed(float(tis.get(f'{rotation:g},{incidence:g}', 0.0)))}\n")
+                for row in table[r, i]:
+                    stream.write("\t".join(fixed(v) for v in row) + "\n")
+        stream.write("DataEnd\n")
+    return path
