@@ -63,7 +63,12 @@ def add_parser(commands, config_defaults=None) -> None:
     add_format_argument(post)
     post.add_argument("--report", help="report folder to write (never replaced without --force)")
     post.add_argument("--json", help="write summary.json here too")
-    post.add_argument("--force", action="store_true", help="replace existing outputs")
+    post.add_argument(
+        "--checkpoint",
+        help="save the chain here as it grows (emcee's HDF5 format, safe after every 500 steps)",
+    )
+    post.add_argument("--resume", action="store_true", help="continue the run saved in --checkpoint to its total")
+    post.add_argument("--force", action="store_true", help="replace existing outputs (and a checkpoint)")
     post.add_argument("--quiet", action="store_true", help="no progress bar")
     post.set_defaults(run=run, **(config_defaults or {}).get("posterior", {}))
 
@@ -78,6 +83,8 @@ def run(args) -> int:
     if args.report and Path(args.report).exists() and not args.force:
         raise ValueError(f"{args.report}: already exists (use --force to replace it)")
     check_output(args.json, args.force, [args.file])
+    if args.resume and not args.checkpoint:
+        raise ValueError("--resume needs the --checkpoint FILE to continue")
     measurements = read(args.file, args.format)
     priors = dict(item.partition("=")[::2] for item in (args.prior or []))
     if any(not k.strip() for k in priors):
@@ -99,6 +106,9 @@ def run(args) -> int:
         theta_max=args.theta_max,
         retro_hole=args.retro_hole,
         options=key_values(args.option, "option", str),
+        checkpoint=args.checkpoint,
+        resume=args.resume,
+        overwrite=args.force,
     )
     print(post.report())
     if args.report:

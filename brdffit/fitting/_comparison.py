@@ -46,6 +46,13 @@ class Comparison:
             )
         for name, message in self.errors.items():
             lines.append(f"{'-':<5}{name:<22} failed: {message}")
+        # what a status means, in words: every fit that did not converge, and any converged by EDM
+        for r in ranked:
+            s = r.statistics
+            if not r.converged:
+                lines.append(f"{r.model.name}: not converged after {s['steps']} steps: {s['message']}")
+            elif s["status"] != "successful":
+                lines.append(f"{r.model.name}: {s['message']}")
         return "\n".join(lines)
 
     def akaike_weights(self) -> dict[str, float]:

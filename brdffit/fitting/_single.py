@@ -28,7 +28,7 @@ from ..models import Model, get
 from ..params import transform_for
 from ._checks import bounds_for, check_data, check_names, near_bound
 from ._layout import Layout, jacobian_and_prediction, layout_key, natural_vector, params_at, residual_function
-from ._residuals import LOSSES, default_loss, metrics, prepare, sample_mask
+from ._residuals import LOSSES, default_loss, metrics, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
 from ._solver import (
     DEFAULT_ATOL,
@@ -40,6 +40,11 @@ from ._solver import (
     status_name,
 )
 from ._starts import SCREEN_STEPS, starting_points
+
+# LM's stops at its step limit, which the EDM test (``_summarise``) may still call converged
+STEP_LIMITS = ("max_steps_reached", "nonlinear_max_steps_reached")
+# MINUIT's default: EDM < 0.002 × tolerance 0.1 × up 1 (a χ²), i.e. 0.02 σ from the minimum
+EDM_TOLERANCE = 2e-4
 
 
 @partial(jit, static_argnums=(0, 1, 2, 3, 4))
@@ -298,6 +303,26 @@ def _summarise(
         covariance = extended
         derived = (f"w_{layout.n_lobes - 1}",)
         names_q = names_q + derived
+    converged, status = result_index == 0, status_name(result_index)
+    message = status_message(result_index) or "converged"
+    edm = None
+    if not converged and status_name(result_index) in STEP_LIMITS and names_q:
+        # LM stopped at its step limit: it may be creeping along a flat valley at its minimum (a
+        # misspecified mixture does). MINUIT's test (James & Roos 1975) decides: the estimated
+        # distance to the minimum, EDM = rᵀJ (JᵀJ)⁻¹ Jᵀr, the χ² a Gauss–Newton step would still gain
+        # (in units of the scale of the covariance).
+        y, factor, offset, slope = args[2:]
+        r = np.asarray(
+            residual_vector(jnp.asarray(prediction).reshape(y.shape), y, factor, offset, slope, layout.logarithmic)
+        )
+        gauss_newton = np.linalg.lstsq(jac, r, rcond=None)[0]
+        edm = float(np.sum((jac @ gauss_newton) ** 2)) / (cost / dof if covariance_scaled else 1.0)
+        if edm < EDM_TOLERANCE:
+            converged, status = True, "converged_by_edm"
+            message = (
+                f"converged: the step limit was reached {edm:.1e} in χ² from the minimum "
+                f"(estimated distance to minimum < {EDM_TOLERANCE:g}, MINUIT's criterion)"
+            )
     sd = np.sqrt(np.clip(np.diag(covariance), 0.0, None)) if names_q else np.zeros(0)
     stderr = {name: None for name in params}
     for name, value in zip(names_q, sd):
@@ -315,9 +340,10 @@ def _summarise(
         "reduced_chi2": cost / dof,
         "aic": log_term + 2 * n_free,
         "bic": log_term + math.log(n) * n_free,
-        "converged": result_index == 0,
-        "status": status_name(result_index),
-        "message": status_message(result_index) or "converged",
+        "converged": converged,
+        "status": status,
+        "message": message,
+        "edm": edm,
         "steps": steps,
         "covariance_scaled": covariance_scaled,
         "loss": loss,

@@ -213,6 +213,11 @@ def _html(post, measurements, figures, summary_text) -> str:
 
     d = post.diagnostics
     status = "converged" if post.converged else "NOT CONVERGED"
+    resumed = (
+        f"<p>Resumed at step {d['resumed_at']} from the checkpoint {html.escape(str(d['checkpoint']))}.</p>"
+        if d.get("resumed_at")
+        else ""
+    )
     summary = post.summary()
     rows = []
     for name in post.sample_names:
@@ -271,7 +276,9 @@ table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;paddi
 th{{background:#eee}}.bad{{color:#b00;font-weight:bold}}.good{{color:#070;font-weight:bold}}
 img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}</style></head><body>
 <h1>Posterior of {html.escape(post.model.name)}</h1>
-<p>Status: <span class="{"good" if post.converged else "bad"}">{status}</span> — {html.escape(d["message"])}</p>
+<p>Status: <span class="{"good" if post.converged else "bad"}">{status}</span> — {html.escape(d["message"])}</p>{
+        resumed
+    }
 <h2>Data</h2><pre>{html.escape(summarize(measurements))}</pre>
 <h2>Parameters: posterior beside the Levenberg–Marquardt fit</h2>
 <p>Likelihood: {html.escape(post.likelihood)}. Credible intervals are central (68 %: 16–84 %, 95 %: 2.5–97.5 %).</p>

@@ -204,6 +204,8 @@ class Posterior:
         for name, median, i68, i95, lm, tau, ess, rhat in self._rows():
             lines.append(f"    {name:<12}{median:>12}{i68:>28}{i95:>28}{lm:>26}{tau:>8}{ess:>8}{rhat:>8}")
         lines.append(f"    converged: {'yes' if self.converged else 'NO'} — {d['message']}")
+        if d.get("resumed_at"):
+            lines.append(f"    resumed at step {d['resumed_at']} from the checkpoint {d['checkpoint']}")
         notes = [note for note in self.warnings() if note != d["message"]]
         if notes:
             lines.append("[[Warnings]]")

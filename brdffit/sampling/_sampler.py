@@ -83,19 +83,25 @@ AUTO_BLOCK = 500  # steps="auto": the chain is checked after every block of this
 AUTO_MAX_STEPS = 30_000
 
 
-def _run_until_converged(sampler, start, names, walkers, burn, thin, progress) -> int:
-    """Run ``sampler`` in blocks of ``AUTO_BLOCK`` until converged with a margin (see ``posterior``); the steps run."""
-    state, total = start, 0
+def _run_until_converged(sampler, state, names, walkers, burn, thin, progress, done=0, commit=None) -> int:
+    """Run ``sampler`` in blocks of ``AUTO_BLOCK`` until converged with a margin (see ``posterior``); the steps run.
+
+    ``done``: steps already in the chain (a resumed checkpoint), ``commit``: called after each block.
+    """
+    total = done
     while total < AUTO_MAX_STEPS:
-        state = sampler.run_mcmc(state, AUTO_BLOCK, progress=progress)
-        total += AUTO_BLOCK
-        discard = total // 3 if burn is None else burn
-        if discard >= total:
-            continue
-        verdict = chain_diagnostics(sampler, sampler.get_chain(), names, walkers, total, discard, thin)
-        tau = max(verdict["autocorr_time"].values())
-        if verdict["converged"] and total - discard >= TAU_MARGIN * TAU_FACTOR * tau:
-            break
+        if total and total % AUTO_BLOCK == 0:
+            discard = total // 3 if burn is None else burn
+            if discard < total:
+                verdict = chain_diagnostics(sampler, sampler.get_chain(), names, walkers, total, discard, thin)
+                tau = max(verdict["autocorr_time"].values())
+                if verdict["converged"] and total - discard >= TAU_MARGIN * TAU_FACTOR * tau:
+                    break
+        block = AUTO_BLOCK - total % AUTO_BLOCK
+        state = sampler.run_mcmc(state, block, progress=progress)
+        total += block
+        if commit is not None:
+            commit()
     return total
 
 
@@ -117,6 +123,9 @@ def posterior(
     theta_max: float | None = None,
     retro_hole: float | None = None,
     options: Mapping[str, Any] | None = None,
+    checkpoint=None,
+    resume: bool = False,
+    overwrite: bool = False,
 ) -> Posterior:
     """Sample the posterior of ``model`` given ``measurements`` with emcee.
 
@@ -131,6 +140,13 @@ def posterior(
     autocorrelation time, measured on the chain so far) with split R̂ ≤ 1.01,
     or ``AUTO_MAX_STEPS`` steps, whichever comes first; the chain is the
     same as a run of that many steps with the same seed.
+
+    ``checkpoint`` (a path) saves the chain as it grows, in emcee's HDF5
+    format, replaced atomically after every block of ``AUTO_BLOCK`` steps
+    (``brdffit/sampling/_checkpoint.py``); an existing one is replaced only
+    with ``overwrite``.  ``resume=True`` continues a killed run from its
+    checkpoint to the same total: the chain equals an uninterrupted run with
+    the same seed, and ``diagnostics["resumed_at"]`` says where it resumed.
     """
     from ..models import get
 
@@ -207,17 +223,39 @@ def posterior(
 
     import emcee  # here, not at the top: it pulls in scipy.stats, which `brdffit fit` does not need
 
+    store = None
+    if checkpoint is not None:
+        from ._checkpoint import Checkpoint, fingerprint
+
+        expected = fingerprint(model.name, names, walkers, seed, likelihood, "auto" if auto else steps, args)
+        store = Checkpoint(checkpoint, expected, resume=resume, force=overwrite)
+    elif resume:
+        raise ValueError("resume=True needs the checkpoint to resume")
     sampler = emcee.EnsembleSampler(walkers, dimension, log_prob, vectorize=True)
     sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
+    done = 0 if store is None else store.resumed_at
+    state = store.restore(sampler) if done else start  # a resumed state carries its random state
+    commit = None if store is None else (lambda: store.commit(sampler))
     pairs_per_call = data.n_values * -(-walkers // 2)  # emcee evaluates half the walkers at a time
     with devices.one_core(pairs_per_call <= devices.ONE_CORE_UP_TO):  # short calls one after another
         if auto:
-            steps = _run_until_converged(sampler, start, names, walkers, None if default_burn else burn, thin, progress)
+            steps = _run_until_converged(
+                sampler, state, names, walkers, None if default_burn else burn, thin, progress, done, commit
+            )
             burn = steps // 3 if default_burn else burn
-        else:
-            sampler.run_mcmc(start, steps, progress=progress)
-    chain = sampler.get_chain()
+        elif store is None:
+            sampler.run_mcmc(state, steps, progress=progress)
+        else:  # in blocks, each made safe on disk
+            while done < steps:
+                block = min(AUTO_BLOCK - done % AUTO_BLOCK, steps - done)
+                state = sampler.run_mcmc(state, block, progress=progress)
+                done += block
+                commit()
+    chain, log_probability = sampler.get_chain(), sampler.get_log_prob()
     diagnostics = chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
+    if store is not None:
+        diagnostics["checkpoint"] = str(store.path)
+        diagnostics["resumed_at"] = store.resumed_at or None
     derived = (f"w_{len(model.lobes) - 1}",) if weights_free else ()
     prior_text = {name: str(prior) for name, prior in chosen.items()}
     if nuisance:
@@ -228,7 +266,7 @@ def posterior(
         model,
         names,
         chain,
-        sampler.get_log_prob(),
+        log_probability,
         burn,
         thin,
         likelihood,

@@ -210,6 +210,30 @@ def test_non_convergence_is_a_named_status_and_raised_by_default():
     result = brdffit.fit(data, "beckmann", max_steps=2, throw=False)
     assert result.statistics["status"].endswith("max_steps_reached") and "max_steps" in result.statistics["message"]
     assert "not converged" in result.report()
+    # two steps from the starts leave it far from its minimum: MINUIT's test does not pass it
+    assert result.statistics["edm"] > 1.0
+    # one step from the minimum itself is the step limit too, and there the test does pass it
+    at_minimum = brdffit.fit(data, "beckmann", max_steps=1, init=brdffit.fit(data, "beckmann").values)
+    assert at_minimum.statistics["status"] == "converged_by_edm" and at_minimum.statistics["edm"] < 1e-12
+
+
+@pytest.mark.slow
+def test_a_mixture_creeping_at_its_minimum_is_converged_by_edm():
+    """The demo's data (two Beckmann lobes) fitted with ggx+ggx: LM reaches its 500-step limit in a
+    flat valley; the EDM test calls it converged, and LM run to its own tolerance agrees."""
+    from brdffit import demo
+
+    design = data_synth.make_design("hemisphere", **demo.DESIGN)
+    data = data_synth.synthesize(demo.TRUTH_MODEL, demo.TRUTH, design, data_synth.Noise(**demo.NOISE), seed=1)
+    at_limit = brdffit.fit(data, "ggx+ggx")  # raises if not converged
+    s = at_limit.statistics
+    assert s["status"] == "converged_by_edm" and s["steps"] == 500 and s["edm"] < 2e-4
+    assert "MINUIT" in s["message"] and at_limit.converged
+    full = brdffit.fit(data, "ggx+ggx", max_steps=20_000)
+    assert full.statistics["status"] == "successful" and full.statistics["steps"] > 500
+    assert s["chi2"] == pytest.approx(full.statistics["chi2"], rel=1e-9)
+    for name, value in full.values.items():
+        assert abs(at_limit.values[name] - value) < 0.02 * full.stderr[name], name
 
 
 def test_model_comparison_ranks_the_truth_first():

@@ -256,11 +256,25 @@ def test_convert_between_formats_from_the_command_line(tmp_path, rng, capsys):
     assert "refusing to overwrite the input" in capsys.readouterr().err
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# one valid file of every text format, for the mutations below
+SEEDS = [
+    ("x.astm", CORNELL),
+    ("x.bsdf", ZEMAX),
+    ("x.alta", "#DIM 4 1\n#PARAM_IN SPHERICAL_TL_PL_TV_PV\n0.5 0 0.5 3.14 0.2\n0.1 1 0.2 2 0.3\n"),
+    (
+        "x.csv",
+        "# model: beckmann\ntheta_i,phi_i,theta_o,phi_o,value,stderr\n30,0,30,180,1.5,0.01\n10,0,20,90,0.5,0.01\n",
+    ),
+    ("y.csv", "# lumos\n10 0 -20 0 0.5\n30 0 30 0 1.25\n"),
+]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_any_bytes_give_measurements_or_the_documented_error(tmp_path, data):
-    """A mutated valid file, in every text format: ``Measurements`` with angles in range, or a clean error."""
-    name, text = data.draw(st.sampled_from([("x.astm", CORNELL), ("x.bsdf", ZEMAX), ("x.alta", BAD[6][1])]))
+    """A mutated valid file, in every text format (brdffit's CSV and lumos too): ``Measurements`` with
+    angles in range, or a clean error that names the file."""
+    name, text = data.draw(st.sampled_from(SEEDS))
     raw = bytearray(text.encode())
     for _ in range(data.draw(st.integers(1, 4))):
         where = data.draw(st.integers(0, len(raw) - 1))
