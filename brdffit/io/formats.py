@@ -182,16 +182,17 @@ def detect(path, *, for_writing: bool = False) -> Format:
     sniffed = [f for f in by_extension if f.sniff is not None and f.sniff(head)]
     if sniffed:
         return sniffed[0]
-    if len(by_extension) == 1:
-        return by_extension[0]
-    unmarked = [f for f in by_extension if f.sniff is None]
+    unmarked = [f for f in by_extension if f.sniff is None]  # known by the extension alone (MERL, UTIA)
     if unmarked:
         return unmarked[0]
-    # an unknown or shared extension: any format whose first bytes match (a keyword before a bare
-    # row of five numbers, which is all a lumos file shows), else brdffit's CSV
+    # the extension's formats do not match: any format whose first bytes do (a keyword before a bare
+    # row of five numbers, which is all a lumos file shows); else the extension's own reader, which
+    # says what is wrong, or brdffit's CSV
     candidates = sorted((f for f in FORMATS.values() if f.sniff is not None), key=lambda f: f.name == "lumos")
     sniffed = [f for f in candidates if f.sniff(head)]
-    return sniffed[0] if sniffed else FORMATS["csv"]
+    if sniffed:
+        return sniffed[0]
+    return by_extension[0] if by_extension else FORMATS["csv"]
 
 
 def read_measurements(path, format: str | None = None) -> Measurements:
