@@ -88,7 +88,7 @@ def _is_zemax(head: bytes) -> bool:
     if _is_tensor_file(head):
         return False
     words = {line.split()[0].lower() for line in _text_start(head).splitlines() if line.split()}
-    return bool({"symmetry", "scattertype", "datebegin", "databegin", "angleofincidence"} & words)
+    return bool({"symmetry", "scattertype", "databegin", "angleofincidence"} & words)
 
 
 def _is_astm(head: bytes) -> bool:

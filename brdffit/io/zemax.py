@@ -121,6 +121,14 @@ def specular_frame(theta_i, phi_i):
     return x, y, r
 
 
+def grid_directions(rotation, incidence, azimuth, radial) -> np.ndarray:
+    """ωo (n, 3) of grid cells (degrees, any equal shapes, flattened):
+    sin r cos a · X + sin r sin a · Y + cos r · ωr in the specular frame of each incidence."""
+    x, y, mirror = specular_frame(np.ravel(incidence), np.ravel(rotation))
+    r, a = np.radians(np.ravel(radial))[:, None], np.radians(np.ravel(azimuth))[:, None]
+    return np.sin(r) * np.cos(a) * x + np.sin(r) * np.sin(a) * y + np.cos(r) * mirror
+
+
 def read_zemax(path) -> Measurements:
     """Read a Zemax tabular BSDF file (see the module docstring)."""
     path = Path(path)
@@ -165,9 +173,7 @@ def read_zemax(path) -> Measurements:
                     table[r, i, a, k] = tokens.number(f"value {k + 1} of row {a + 1} of {block}")
     tokens.expect("DataEnd")
     rot, inc, azi, rad = np.meshgrid(rotations, incidences, azimuths, radials, indexing="ij")
-    x, y, mirror = specular_frame(inc.ravel(), rot.ravel())
-    r, a = np.radians(rad.ravel())[:, None], np.radians(azi.ravel())[:, None]
-    wo = np.sin(r) * np.cos(a) * x + np.sin(r) * np.sin(a) * y + np.cos(r) * mirror
+    wo = grid_directions(rot, inc, azi, rad)
     # the specular direction (radial 0) is one measurement, repeated on every azimuth's row: read it once
     first_azimuth = np.arange(len(azimuths))[None, None, :, None] == 0
     repeated = ((rad == 0) & ~first_azimuth).ravel()
@@ -234,10 +240,7 @@ def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) ->
     ]
     for rr, ii, kk, value in zip(r[specular], i[specular], k[specular], measurements.values[specular]):
         table[rr, ii, :, kk] = value  # the specular value on every azimuth's row, as the format repeats it
-    rot, inc, azi, rad = np.meshgrid(*axes, indexing="ij")
-    x, y, mirror = specular_frame(inc.ravel(), rot.ravel())
-    rr, aa = np.radians(rad.ravel())[:, None], np.radians(azi.ravel())[:, None]
-    below = (np.sin(rr) * np.cos(aa) * x + np.sin(rr) * np.sin(aa) * y + np.cos(rr) * mirror)[:, 2] <= 1e-12
+    below = grid_directions(*np.meshgrid(*axes, indexing="ij"))[:, 2] <= 1e-12
     flat = table.ravel()
     missing = np.isnan(flat) & ~below
     if missing.any():
