@@ -12,9 +12,10 @@ import numpy as np
 
 from . import _html
 from ._angles import directions_from_degrees, half_angle_degrees
+from ._channels import RGB_COLUMNS, channel_labels, checked_wavelengths
 
 ANGLE_COLUMNS = ("theta_i", "phi_i", "theta_o", "phi_o")
-RGB_COLUMNS = ("r", "g", "b")
+__all__ = ["ANGLE_COLUMNS", "RGB_COLUMNS", "Measurements"]
 
 
 # set by Measurements._adopt: the float64 arrays passed are a reader's own, kept rather than copied
@@ -37,8 +38,9 @@ class Measurements:
     """BRDF samples f_r(ωi, ωo) in 1/sr with their geometry and uncertainty.
 
     Angles are in degrees (θ from N, φ from X towards Y).  ``values`` has shape
-    ``(n,)`` for mono data or ``(n, 3)`` for RGB; ``stderr`` (one sigma) the same
-    shape or ``None``; ``weight`` shape ``(n,)`` or ``None``.  Arrays are
+    ``(n,)`` for mono data, ``(n, 3)`` for RGB, or ``(n, C)`` for spectral data
+    at the C ``wavelengths`` (nm, increasing, C ≥ 2); ``stderr`` (one sigma) the
+    same shape or ``None``; ``weight`` shape ``(n,)`` or ``None``.  Arrays are
     read-only copies.  ``metadata`` holds the file's ``# key: value`` lines.
     """
 
@@ -51,6 +53,7 @@ class Measurements:
     weight: np.ndarray | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)
     source: str | None = None
+    wavelengths: tuple[float, ...] | None = None
 
     def __post_init__(self):
         for name in ANGLE_COLUMNS + ("values", "stderr", "weight"):
@@ -59,8 +62,18 @@ class Measurements:
         for name in ANGLE_COLUMNS:
             if getattr(self, name).shape != (n,):
                 raise ValueError(f"{name} must have shape ({n},), not {getattr(self, name).shape}")
-        if self.values.shape not in ((n,), (n, 3)):
-            raise ValueError(f"values must have shape ({n},) or ({n}, 3), not {self.values.shape}")
+        if self.wavelengths is not None:
+            wavelengths = checked_wavelengths(self.wavelengths, self.source or "measurements")
+            object.__setattr__(self, "wavelengths", wavelengths)
+            if self.values.shape != (n, len(wavelengths)):
+                raise ValueError(
+                    f"values must have shape ({n}, {len(wavelengths)}) for {len(wavelengths)} wavelengths, "
+                    f"not {self.values.shape}"
+                )
+        elif self.values.shape not in ((n,), (n, 3)):
+            raise ValueError(
+                f"values must have shape ({n},) or ({n}, 3), not {self.values.shape} (spectral data need wavelengths)"
+            )
         if self.stderr is not None and self.stderr.shape != self.values.shape:
             raise ValueError(f"stderr must have the shape of values {self.values.shape}")
         if self.stderr is not None and not np.all(np.isfinite(self.stderr) & (self.stderr > 0)):
@@ -84,12 +97,47 @@ class Measurements:
 
     @property
     def channels(self) -> int:
-        """1 for mono, 3 for RGB."""
-        return 1 if self.values.ndim == 1 else 3
+        """1 for mono, 3 for RGB, the number of wavelengths for spectral data."""
+        return 1 if self.values.ndim == 1 else self.values.shape[1]
+
+    @property
+    def spectral(self) -> bool:
+        return self.wavelengths is not None
 
     @property
     def channel_names(self) -> tuple[str, ...]:
-        return ("value",) if self.channels == 1 else RGB_COLUMNS
+        """``("value",)``, ``("r", "g", "b")`` or one name per wavelength (``"450nm"``)."""
+        return channel_labels(self.channels, self.wavelengths or ())
+
+    @property
+    def kind(self) -> str:
+        """``"mono"``, ``"RGB"`` or ``"spectral (C wavelengths, a–b nm)"``."""
+        if self.spectral:
+            return f"spectral ({self.channels} wavelengths, {self.wavelengths[0]:g}–{self.wavelengths[-1]:g} nm)"
+        return "mono" if self.channels == 1 else "RGB"
+
+    def to_rgb(self) -> Measurements:
+        """Spectral measurements as linear sRGB (CIE 1931 2° observer, D65; ``brdffit.colour``).
+
+        The conversion is a linear map M (C × 3) of each sample's spectrum, so
+        independent per-wavelength errors σ become σ_rgb = sqrt(Σ_λ M²σ²).
+        Mono and RGB measurements are returned as they are.
+        """
+        if not self.spectral:
+            return self
+        from .colour import linear_srgb_matrix
+
+        matrix = linear_srgb_matrix(self.wavelengths)
+        stderr = None if self.stderr is None else np.sqrt(self.stderr**2 @ matrix**2)
+        metadata = dict(self.metadata, converted_from=f"{self.kind}, to linear sRGB (CIE 1931 2°, D65)")
+        return Measurements._adopt(
+            *(np.asarray(getattr(self, name)) for name in ANGLE_COLUMNS),
+            self.values @ matrix,
+            stderr,
+            self.weight,
+            metadata,
+            self.source,
+        )
 
     def directions(self):
         """(ωi, ωo) as ``(n, 3)`` unit vectors in the local frame (read-only, computed once)."""
@@ -135,10 +183,9 @@ class Measurements:
         return rows
 
     def __repr__(self) -> str:
-        kind = "mono" if self.channels == 1 else "RGB"
         where = f" from {self.source}" if self.source else ""
         planes = len(np.unique(self.theta_i)) if len(self) else 0
-        return f"<Measurements: {len(self)} {kind} samples at {planes} incidence angle(s){where}>"
+        return f"<Measurements: {len(self)} {self.kind} samples at {planes} incidence angle(s){where}>"
 
     def _repr_html_(self) -> str:
         """The notebook display: size, column ranges and the file's metadata."""
@@ -173,4 +220,5 @@ class Measurements:
             pick(self.weight),
             self.metadata,
             self.source,
+            self.wavelengths,
         )

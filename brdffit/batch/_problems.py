@@ -114,6 +114,12 @@ def problems_from_measurements(
     measurements = list(measurements)
     if not measurements:
         raise ValueError("no measurements to fit")
+    spectral = next((m for m in measurements if m.spectral), None)
+    if spectral is not None:
+        raise ValueError(
+            f"{spectral.source or 'measurements'}: batched fits take mono or RGB data, not {spectral.kind}; "
+            "convert with Measurements.to_rgb() (the CLI's --to-rgb) or fit each spectrum with brdffit.fit"
+        )
     channels = {m.channels for m in measurements}
     if len(channels) != 1:
         raise ValueError("all measurements of a batch need the same channels (mono or RGB)")

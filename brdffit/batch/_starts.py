@@ -81,7 +81,7 @@ def grid_starts(model, layout: Layout, problems: Problems, fix, limits, count, r
     kd, ks, costs = over_devices(grid_scorer(model, problems.logarithmic), *problems.as_args(), shared=(shapes,))
     order = np.argsort(costs, axis=1)
     picks = []
-    channel_suffix = [""] if model.channels == 1 else ["_r", "_g", "_b"]
+    channel_suffix = list(model.channel_suffixes)
     for rank in (0, min(1, len(grid) - 1)):
         g = order[:, rank]
         values = np.empty((len(problems), len(model.param_names)))

@@ -55,11 +55,12 @@ def configure_cpu_devices() -> None:
         raise SystemExit(fail(f"BRDFFIT_CPU_DEVICES={text!r}: expected a whole number ≥ 1")) from None
 
 
-def read(path, fmt="auto"):
-    """A measurement file in format ``fmt`` (``auto``: recognised from its first bytes and extension)."""
+def read(path, fmt="auto", to_rgb=False):
+    """A measurement file in format ``fmt`` (``auto``: from its first bytes and extension); spectra as sRGB if asked."""
     from ..io import read_measurements
 
-    return read_measurements(path, fmt)
+    measurements = read_measurements(path, fmt)
+    return measurements.to_rgb() if to_rgb else measurements
 
 
 def add_format_argument(parser, flag="--format", dest=None, what="input") -> None:
@@ -75,6 +76,12 @@ def add_format_argument(parser, flag="--format", dest=None, what="input") -> Non
         help=f"{what} format (default auto: "
         + ("from the file's first bytes and extension)" if what == "input" else "from the extension)"),
     )
+    if what == "input":
+        parser.add_argument(
+            "--to-rgb",
+            action="store_true",
+            help="read spectral data as linear sRGB (CIE 1931 2° observer, D65); mono and RGB data are unchanged",
+        )
 
 
 def bounds(items) -> dict:

@@ -28,14 +28,16 @@ def run(args) -> int:
     from ..io import FORMATS, detect, write_measurements
     from ._common import read
 
-    measurements = read(args.input, args.input_format)
+    measurements = read(args.input, args.input_format, args.to_rgb)
     source = measurements.metadata.get("format") or (
         detect(args.input).name if args.input_format == "auto" else args.input_format
     )
     target = detect(args.output, for_writing=True) if args.output_format == "auto" else FORMATS[args.output_format]
     write_measurements(measurements, args.output, target.name, overwrite=args.force)
-    kind = "RGB" if measurements.channels == 3 else "mono"
-    print(f"wrote {args.output}: {len(measurements)} {kind} samples from {args.input} ({source} → {target.name})")
+    print(
+        f"wrote {args.output}: {len(measurements)} {measurements.kind} samples "
+        f"from {args.input} ({source} → {target.name})"
+    )
     dropped = [name for name in ("stderr", "weight") if getattr(measurements, name) is not None]
     lost = [name for name in dropped if name not in target.keeps]
     if lost:

@@ -57,7 +57,7 @@ def run(args) -> int:
 
     check_output(args.json, args.force, [args.file])
     check_output(args.plot, args.force, [args.file])
-    measurements = read(args.file, args.format)
+    measurements = read(args.file, args.format, args.to_rgb)
     kwargs = fit_arguments(args)
     requested = [part.strip() for part in args.model.split(",") if part.strip()]
     if requested == ["all"] or len(requested) > 1:

@@ -85,7 +85,7 @@ def run(args) -> int:
     check_output(args.json, args.force, [args.file])
     if args.resume and not args.checkpoint:
         raise ValueError("--resume needs the --checkpoint FILE to continue")
-    measurements = read(args.file, args.format)
+    measurements = read(args.file, args.format, args.to_rgb)
     priors = dict(item.partition("=")[::2] for item in (args.prior or []))
     if any(not k.strip() for k in priors):
         raise ValueError("a --prior is not NAME=PRIOR")

@@ -23,7 +23,7 @@ def add_parser(commands, config_defaults=None) -> None:
 def run(args) -> int:
     from ..report import plot_slices, summarize
 
-    measurements = read(args.file, args.format)
+    measurements = read(args.file, args.format, args.to_rgb)
     print(summarize(measurements))
     if not args.no_plot:
         target = Path(args.plot) if args.plot else Path(Path(args.file).stem + ".slices.png")

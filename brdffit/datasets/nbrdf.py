@@ -141,7 +141,7 @@ def measure(
     seed: int = 0,
     design: Mapping[str, Any] | None = None,
 ):
-    """A virtual gonioreflectometer over a real material: ``brdffit.Measurements`` (RGB).
+    """A virtual gonioreflectometer over a real material: ``brdffit.Measurements`` (RGB; spectral for spectral tables).
 
     Angles in degrees.  ``noise`` is anything with ``apply(values, rng) ->
     (noisy, stderr)`` and ``describe()`` (e.g. ``data_synth.Noise``);
@@ -162,13 +162,14 @@ def measure(
     metadata = {
         "generator": f"brdffit.datasets {__version__}",
         **material.describe(),
-        "channels": 3,
+        "channels": values.shape[-1],
         "design": dict(design or {}),
         "noise": noise.describe() if noise is not None else {},
         "seed": int(seed),
         "units": "linear RGB BRDF in 1/sr; angles in degrees",
     }
-    return Measurements(*arrays, values, stderr, metadata=metadata)
+    wavelengths = getattr(material, "wavelengths", None)
+    return Measurements(*arrays, values, stderr, metadata=metadata, wavelengths=wavelengths)
 
 
 def synthesize_material(material: NBRDF | str, design, noise=None, seed: int = 0):

@@ -87,13 +87,19 @@ def from_dict(data: Mapping[str, Any], where: str = "fit", model: str | None = N
     if not isinstance(name, str) or not name:
         raise ValueError(f'{where}: no "model" name (is this a brdffit fit JSON?)')
     channels = data.get("channels", 1)
-    if channels not in (1, 3):
-        raise ValueError(f"{where}: channels must be 1 or 3, not {channels!r}")
+    wavelengths = data.get("wavelengths")
+    if wavelengths is not None and not (
+        isinstance(wavelengths, list)
+        and all(isinstance(w, (int, float)) and not isinstance(w, bool) for w in wavelengths)
+    ):
+        raise ValueError(f"{where}: wavelengths must be a list of numbers (nm)")
+    if wavelengths is None and channels not in (1, 3):
+        raise ValueError(f"{where}: channels must be 1 or 3, not {channels!r} (or give wavelengths)")
     options = data.get("options") or {}
     if not isinstance(options, Mapping):
         raise ValueError(f"{where}: options must be an object")  # noqa: TRY004 (bad input)
     try:
-        fitted = get(name, channels=int(channels), **dict(options))
+        fitted = get(name, channels=int(channels), wavelengths=wavelengths, **dict(options))
     except ValueError as error:
         raise ValueError(f"{where}: {error}") from None
     params = data.get("params")
@@ -116,7 +122,54 @@ def from_dict(data: Mapping[str, Any], where: str = "fit", model: str | None = N
     statistics = data.get("statistics") or {}
     converged = statistics.get("converged") if isinstance(statistics, Mapping) else None
     stem = Path(where.split(" [")[0]).stem if where != "fit" else "material"
+    if fitted.wavelengths:  # renderers take RGB: the spectral albedos become linear sRGB, exactly
+        fitted, values, stderr = _spectral_as_rgb(fitted, values, stderr, data.get("covariance"), where, options)
     return FittedMaterial(fitted, values, stem or "material", data.get("source"), converged, stderr)
+
+
+def _spectral_as_rgb(model: Model, values: dict, stderr: dict, covariance, where: str, options):
+    """The RGB model of a spectral fit: kd and ks per sRGB channel from the spectra, the lobe shape unchanged.
+
+    f = kd(λ)/π + ks(λ) S is linear in kd and ks at each wavelength, with S
+    shared, so the sRGB image of f (``brdffit.colour.linear_srgb_matrix`` M)
+    is kd_rgb/π + ks_rgb S with kd_rgb = Mᵀ kd(λ), ks_rgb = Mᵀ ks(λ): the RGB
+    material is the spectral one seen in sRGB, not an approximation.  Their
+    standard errors come from the fit's covariance (sqrt(mᵀ Σ m) per channel)
+    when the JSON holds it.
+    """
+    import numpy as np
+
+    from ..colour import linear_srgb_matrix
+
+    matrix = linear_srgb_matrix(model.wavelengths)
+    rgb = get(model.name, channels=3, **dict(options))
+    out = {name: values[name] for name in model.shape_names}
+    errors = {name: stderr.get(name) for name in model.shape_names}
+    names = list((covariance or {}).get("names") or []) if isinstance(covariance, Mapping) else []
+    rows = (covariance or {}).get("matrix") if names else None
+    for stem in ("kd", "ks"):
+        spectrum = np.array([values[f"{stem}{s}"] for s in model.channel_suffixes])
+        for c, channel in enumerate("rgb"):
+            value = float(spectrum @ matrix[:, c])
+            spec = rgb.spec[f"{stem}_{channel}"]
+            lower, upper = spec.lower, spec.upper
+            if not lower <= value <= upper:
+                raise ValueError(
+                    f"{where}: the spectral fit's {stem} is {value:.4g} in sRGB's {channel} channel, outside "
+                    f"[{lower:g}, {upper:g}]: its colour lies outside the sRGB gamut, which the renderers take"
+                )
+            out[f"{stem}_{channel}"] = value
+            errors[f"{stem}_{channel}"] = None
+            members = [f"{stem}{s}" for s in model.channel_suffixes]
+            if rows is not None and all(name in names for name in members):
+                index = [names.index(name) for name in members]
+                try:
+                    block = np.array([[rows[i][j] for j in index] for i in index], dtype=float)
+                except (TypeError, ValueError, IndexError):
+                    continue
+                variance = float(matrix[:, c] @ block @ matrix[:, c])
+                errors[f"{stem}_{channel}"] = math.sqrt(variance) if np.isfinite(variance) and variance >= 0 else None
+    return rgb, rgb.validate(out), errors
 
 
 def read_fit(path, model: str | None = None) -> FittedMaterial:

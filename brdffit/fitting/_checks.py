@@ -25,6 +25,15 @@ def check_names(kind: str, mapping: Mapping[str, Any] | None, model: Model) -> d
     return mapping
 
 
+def check_channels(model: Model, measurements: Measurements) -> None:
+    """A model given as a ``Model`` must have the data's channels (and, for spectra, its wavelengths)."""
+    if model.channels != measurements.channels or model.wavelengths != (measurements.wavelengths or ()):
+        raise ValueError(
+            f"model has {len(model.channel_names)} channel(s) ({', '.join(model.channel_names)}), "
+            f"the data {measurements.channels} ({', '.join(measurements.channel_names)})"
+        )
+
+
 def bounds_for(model: Model, bounds: Mapping[str, Sequence[float]]) -> dict[str, tuple[float, float]]:
     out = {}
     for spec in model.param_specs:

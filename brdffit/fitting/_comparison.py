@@ -121,6 +121,7 @@ def _fit_for_comparison(measurements: Measurements, name: str, kwargs: dict, cac
     model = get(
         name,
         channels=measurements.channels,
+        wavelengths=measurements.wavelengths,
         **{k: v for k, v in options.items() if any(k in dict(lobe.options) for lobe in get(name).lobes)},
     )
     own = {
@@ -145,7 +146,7 @@ def _check_comparison_names(measurements, models, kwargs) -> None:
     known = set()
     options = set()
     for name in models:
-        model = get(name, channels=measurements.channels)
+        model = get(name, channels=measurements.channels, wavelengths=measurements.wavelengths)
         known |= set(model.param_names)
         options |= {key for lobe in model.lobes for key, _ in lobe.options}
     for key in ("fix", "init", "bounds"):

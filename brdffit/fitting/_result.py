@@ -223,6 +223,7 @@ class FitResult:
             "model": self.model.name,
             "options": self.options,
             "channels": self.model.channels,
+            **({"wavelengths": list(self.model.wavelengths)} if self.model.wavelengths else {}),
             "loss": self.loss,
             "source": self.source,
             "params": params,

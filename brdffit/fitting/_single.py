@@ -26,7 +26,7 @@ from .._xla import jit
 from ..data import Measurements
 from ..models import Model, get
 from ..params import transform_for
-from ._checks import bounds_for, check_data, check_names, near_bound
+from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
 from ._layout import Layout, jacobian_and_prediction, layout_key, natural_vector, params_at, residual_function
 from ._residuals import LOSSES, default_loss, metrics, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
@@ -98,9 +98,9 @@ def fit_model(
     if not isinstance(measurements, Measurements):
         raise TypeError("measurements must be a brdffit.Measurements (see brdffit.read_csv)")
     if isinstance(model, str):
-        model = get(model, channels=measurements.channels, **dict(options or {}))
-    elif model.channels != measurements.channels:
-        raise ValueError(f"model has {model.channels} channel(s), the data {measurements.channels}")
+        model = get(model, channels=measurements.channels, wavelengths=measurements.wavelengths, **dict(options or {}))
+    else:
+        check_channels(model, measurements)
     if int(multistart) < 1:
         raise ValueError(f"multistart must be ≥ 1, not {multistart}")
     loss = loss or default_loss(measurements)

@@ -20,7 +20,7 @@ import numpy as np
 from .._xla import jit
 from ..data import Measurements
 from ..models import Model
-from ..models.registry import CHANNEL_NAMES, HORIZON, LOBES
+from ..models.registry import HORIZON, LOBES
 
 SCREEN_STEPS = 100  # steps every start gets before the best one continues alone
 
@@ -127,7 +127,7 @@ def linear_amplitudes(model: Model, shape: dict[str, float], lobes: np.ndarray, 
         kd = float(np.clip(coefficients[0], 1e-4, 0.95))
         amplitudes = np.maximum(coefficients[1:], 1e-6)
         amplitudes_per_channel.append(amplitudes)
-        suffix = "" if model.channels == 1 else f"_{CHANNEL_NAMES[channel]}"
+        suffix = model.channel_suffixes[channel]
         params[f"kd{suffix}"] = kd
         params[f"ks{suffix}"] = float(amplitudes.sum())
     if model.is_mixture:

@@ -18,10 +18,10 @@ Cornell Program of Computer Graphics measurements use and that ALTA
 * The first four columns are ``theta_i, phi_i, theta_s, phi_s`` in radians,
   both directions pointing away from the surface, azimuths absolute in
   (−π, π]: the specular direction is at φs = φi + π, as in brdffit.
-* The remaining columns are the BRDF in 1/sr: ``R,G,B`` (read as RGB) or one
-  column (read as mono).  Spectral files (``400nm, 410nm, …``) and ``X,Y,Z``
-  are recognised and refused with a clear message until brdffit has spectral
-  channels.
+* The remaining columns are the BRDF in 1/sr: ``R,G,B`` (read as RGB), one
+  column (read as mono), one column per wavelength (``400nm,410nm,…``: read
+  as spectral data) or ``X,Y,Z`` (CIE tristimulus BRDFs, read as linear sRGB
+  with ``brdffit.colour.xyz_to_linear_srgb``).
 * Values are kept as measured: the small negative values that noise gives
   (the Cornell files hold some) are not clamped, and a file that stores one
   half of the azimuth range is not mirrored.
@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._channels import checked_wavelengths
 from ..data import RGB_COLUMNS, Measurements
 from ._atomic import atomic_write
 from ._text import check_zenith, fixed, number, read_lines
@@ -89,15 +90,22 @@ def _channels(path, line, names) -> list[str]:
     if [c.upper() for c in channels] == ["R", "G", "B"] or len(channels) == 1:
         return channels
     if [c.upper() for c in channels] == ["X", "Y", "Z"]:
-        raise MeasurementFileError(path, line, 6, "CIE XYZ columns: brdffit reads mono or R,G,B BRDF columns")
+        return channels
     if all(_SPECTRAL.match(c) for c in channels):
-        raise MeasurementFileError(
-            path,
-            line,
-            6,
-            f"{len(channels)} spectral columns ({channels[0]} … {channels[-1]}): brdffit reads mono or RGB",
-        )
-    raise MeasurementFileError(path, line, 6, f"cannot read BRDF columns {','.join(channels)} (expected R,G,B or one)")
+        try:
+            checked_wavelengths(_wavelengths(channels))
+        except ValueError as error:
+            raise MeasurementFileError(
+                path, line, 6, f"spectral columns {channels[0]} … {channels[-1]}: {error}"
+            ) from None
+        return channels
+    raise MeasurementFileError(
+        path, line, 6, f"cannot read BRDF columns {','.join(channels)} (expected R,G,B, X,Y,Z, one, or 400nm,…)"
+    )
+
+
+def _wavelengths(channels) -> tuple[float, ...]:
+    return tuple(float(c.lower().removesuffix("nm").strip()) for c in channels)
 
 
 def read_astm(path) -> Measurements:
@@ -135,21 +143,39 @@ def read_astm(path) -> Measurements:
     angles = np.degrees(table[:, :4])
     theta_i, theta_o = np.clip(angles[:, 0], 0.0, 90.0), np.clip(angles[:, 2], 0.0, 90.0)
     phi_i, phi_o = np.mod(angles[:, 1], 360.0), np.mod(angles[:, 3], 360.0)
-    values = table[:, 4:] if len(channels) == 3 else table[:, 4]
+    values = table[:, 4:] if len(channels) > 1 else table[:, 4]
     metadata = {"format": "astm", "converted_from": path.name}
     metadata.update({f"astm_{key.lower()}": value for key, value in header.items() if key != "NUM_POINTS"})
     metadata["astm_channels"] = ",".join(channels)
+    wavelengths = None
+    if [c.upper() for c in channels] == ["X", "Y", "Z"]:
+        from ..colour import xyz_to_linear_srgb
+
+        values = xyz_to_linear_srgb(values)
+        metadata["colour"] = "linear sRGB from the file's CIE XYZ columns (IEC 61966-2-1)"
+    elif len(channels) > 1 and _SPECTRAL.match(channels[0]):
+        wavelengths = _wavelengths(channels)
     return Measurements._adopt(
-        theta_i, phi_i, theta_o, phi_o, np.ascontiguousarray(values), metadata=metadata, source=str(path)
+        theta_i,
+        phi_i,
+        theta_o,
+        phi_o,
+        np.ascontiguousarray(values),
+        metadata=metadata,
+        source=str(path),
+        wavelengths=wavelengths,
     )
 
 
 def write_astm(measurements: Measurements, path, *, overwrite: bool = False) -> Path:
     """Write ``measurements`` as an ASTM E1392 file, atomically (see the module docstring)."""
     path = Path(path)
-    channels = [c.upper() for c in RGB_COLUMNS] if measurements.channels == 3 else [MONO_COLUMN]
+    if measurements.spectral:
+        channels = [f"{w:g}nm" for w in measurements.wavelengths]
+    else:
+        channels = [c.upper() for c in RGB_COLUMNS] if measurements.channels == 3 else [MONO_COLUMN]
     metadata = measurements.metadata
-    values = measurements.values if measurements.channels == 3 else measurements.values[:, None]
+    values = measurements.values if measurements.channels > 1 else measurements.values[:, None]
     # azimuths in (−π, π], as the Cornell files hold them
     phi_i = np.radians(np.mod(measurements.phi_i + 180.0, 360.0) - 180.0)
     phi_o = np.radians(np.mod(measurements.phi_o + 180.0, 360.0) - 180.0)

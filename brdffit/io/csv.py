@@ -10,6 +10,17 @@ Required: ``theta_i, phi_i, theta_o, phi_o`` (degrees, θ in [0, 90]) and
 either ``value`` or ``r, g, b`` (BRDF in 1/sr).  Optional: ``stderr`` (or
 ``stderr_r, stderr_g, stderr_b``; one sigma, > 0) and ``weight`` (≥ 0).
 Every error names ``file:line:column``.
+
+Spectral data add a ``wavelength`` column (nm) to ``value``: one row per
+geometry and wavelength, every geometry with every wavelength once, its
+weight the same at each::
+
+    theta_i,phi_i,theta_o,phi_o,wavelength,value,stderr
+    30,0,30,180,450,1.234,0.012
+    30,0,30,180,550,1.301,0.013
+
+They are read as ``Measurements`` with one channel per wavelength, in the
+order of the geometries' first rows; a file with one wavelength is mono.
 """
 
 from __future__ import annotations
@@ -28,7 +39,12 @@ from ..data import ANGLE_COLUMNS, RGB_COLUMNS, Measurements
 from ._atomic import atomic_write
 
 _META = re.compile(r"^#\s*([A-Za-z_][\w.\-]*)\s*:\s?(.*)$")
-_KNOWN = set(ANGLE_COLUMNS) | {"value", "stderr", "weight"} | set(RGB_COLUMNS) | {f"stderr_{c}" for c in RGB_COLUMNS}
+_KNOWN = (
+    set(ANGLE_COLUMNS)
+    | {"value", "stderr", "weight", "wavelength"}
+    | set(RGB_COLUMNS)
+    | {f"stderr_{c}" for c in RGB_COLUMNS}
+)
 
 
 class MeasurementFileError(ValueError):
@@ -74,6 +90,8 @@ def _check_header(path, line, columns):
         fail(seen["stderr"], "RGB data needs stderr_r, stderr_g, stderr_b, not 'stderr'")
     if stderr_rgb and len(stderr_rgb) != 3:
         fail(seen[stderr_rgb[0]], "give all three of stderr_r, stderr_g, stderr_b")
+    if "wavelength" in seen and rgb:
+        fail(seen["wavelength"], "a 'wavelength' column goes with 'value' (one row per wavelength), not r,g,b")
     return seen
 
 
@@ -97,9 +115,13 @@ def _header(path, lines: list[str]):
     return None
 
 
-def _read_lines(path, lines: list[str], start: int, header: list[str]) -> np.ndarray:
-    """The rows after the header (line ``start``), cell by cell: every error names ``file:line:column``."""
+def _read_lines(path, lines: list[str], start: int, header: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The rows after the header (line ``start``), cell by cell, and each row's line number.
+
+    Every error names ``file:line:column``.
+    """
     rows: list[list[float]] = []
+    numbers: list[int] = []
     for number, raw in enumerate(lines[start:], start + 1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -127,11 +149,14 @@ def _read_lines(path, lines: list[str], start: int, header: list[str]) -> np.nda
                 raise MeasurementFileError(path, number, index, f"{name} = {cell} must be > 0")
             if name == "weight" and value < 0:
                 raise MeasurementFileError(path, number, index, f"weight = {cell} must be ≥ 0")
+            if name == "wavelength" and value <= 0:
+                raise MeasurementFileError(path, number, index, f"wavelength = {cell} nm must be > 0")
             row.append(value)
         rows.append(row)
+        numbers.append(number)
     if not rows:
         raise MeasurementFileError(path, len(lines), 0, "no data rows after the header")
-    return np.array(rows, dtype=np.float64)
+    return np.array(rows, dtype=np.float64), np.array(numbers)
 
 
 def _checked(table: np.ndarray, header: list[str], columns: dict[str, int]) -> np.ndarray | None:
@@ -149,11 +174,13 @@ def _checked(table: np.ndarray, header: list[str], columns: dict[str, int]) -> n
             return None
         if name == "weight" and np.any(column < 0):
             return None
+        if name == "wavelength" and np.any(column <= 0):
+            return None
     return table
 
 
 def _read_fast(path: Path):
-    """(header line, header, columns, metadata, rows) read with numpy's parser, streaming; ``None`` on anything odd.
+    """(header line, header, columns, metadata, rows, line numbers) read with numpy's parser; ``None`` on anything odd.
 
     Only the lines up to the header are read as text; numpy then parses the
     rows from the file itself, so the file's text is never held whole.  A
@@ -185,11 +212,12 @@ def _read_fast(path: Path):
     except (OSError, ValueError, UnicodeDecodeError):  # MeasurementFileError too: the full reader repeats it
         return None
     table = _checked(table, header, columns)
-    return None if table is None else (start, header, columns, metadata, table)
+    # no comment or blank line among the rows (else numpy fails or _checked refuses): row k is on line start + 1 + k
+    return None if table is None else (start, header, columns, metadata, table, start + 1 + np.arange(len(table)))
 
 
 def _read_text(path: Path):
-    """(header line, header, columns, metadata, rows) from the whole text, line by line: every error names its place."""
+    """(header line, header, columns, metadata, rows, line numbers) from the text, line by line; errors name places."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -203,7 +231,7 @@ def _read_text(path: Path):
     if found is None:
         raise MeasurementFileError(path, max(len(lines), 1), 0, "empty file: no header row")
     start, header, columns, metadata = found
-    return start, header, columns, metadata, _read_lines(path, lines, start, header)
+    return (start, header, columns, metadata, *_read_lines(path, lines, start, header))
 
 
 def read_csv(path) -> Measurements:
@@ -211,11 +239,13 @@ def read_csv(path) -> Measurements:
     path = Path(path)
     fast = _read_fast(path)
     if fast is not None:
-        start, header, columns, metadata, table = fast
+        start, header, columns, metadata, table, lines = fast
     else:  # something in the file is wrong or unusual: the line-by-line reader reads it, or says where
-        start, header, columns, metadata, table = _read_text(path)
+        start, header, columns, metadata, table, lines = _read_text(path)
     table = np.ascontiguousarray(table.T)  # one contiguous row per column, kept by Measurements as it is
     column = lambda name: table[columns[name] - 1]  # noqa: E731
+    if "wavelength" in columns:
+        return _read_spectra(path, column, columns, metadata, lines)
     rgb = "value" not in columns
     values = np.stack([column(c) for c in RGB_COLUMNS], axis=1) if rgb else column("value")
     if rgb:
@@ -233,6 +263,86 @@ def read_csv(path) -> Measurements:
         metadata,
         str(path),
     )
+
+
+def _read_spectra(path: Path, column, columns: dict[str, int], metadata: dict, lines: np.ndarray) -> Measurements:
+    """Rows of (geometry, wavelength, value) as Measurements with one channel per wavelength."""
+    wavelength = column("wavelength")
+    wavelengths = np.unique(wavelength)
+    stderr_rows = column("stderr") if "stderr" in columns else None
+    weight_rows = column("weight") if "weight" in columns else None
+    if len(wavelengths) == 1:  # one wavelength: mono data, the wavelength kept as metadata
+        metadata = dict(metadata, wavelength_nm=float(wavelengths[0]))
+        angles = [column(name) for name in ANGLE_COLUMNS]
+        return Measurements(*angles, column("value"), stderr_rows, weight_rows, metadata, str(path))
+    angles = np.stack([column(name) for name in ANGLE_COLUMNS], axis=1)
+    geometries, first, inverse, counts = np.unique(
+        angles, axis=0, return_index=True, return_inverse=True, return_counts=True
+    )
+    inverse = inverse.ravel()
+    channel = np.searchsorted(wavelengths, wavelength)
+    code = inverse * len(wavelengths) + channel
+    order = np.argsort(code, kind="stable")
+    repeated = np.flatnonzero(code[order][1:] == code[order][:-1])
+    if repeated.size:
+        rows = order[repeated + 1]
+        row = int(rows[np.argmin(lines[rows])])
+        earlier = int(lines[order[repeated[np.argmin(lines[rows])]]])
+        raise MeasurementFileError(
+            path,
+            int(lines[row]),
+            columns["wavelength"],
+            f"a second row at {wavelength[row]:g} nm for the geometry of line {earlier}",
+        )
+    short = np.flatnonzero(counts < len(wavelengths))
+    if short.size:
+        g = int(short[np.argmin(first[short])])
+        present = set(channel[inverse == g].tolist())
+        missing = [f"{wavelengths[k]:g}" for k in range(len(wavelengths)) if k not in present]
+        raise MeasurementFileError(
+            path,
+            int(lines[first[g]]),
+            0,
+            f"this geometry has no row at {', '.join(missing[:5])}{' …' if len(missing) > 5 else ''} nm: "
+            f"every geometry needs every wavelength of the file ({len(wavelengths)})",
+        )
+    # geometries in the order of their first rows
+    rank = np.argsort(first, kind="stable")
+    position = np.empty_like(rank)
+    position[rank] = np.arange(len(rank))
+    sample = position[inverse]
+    values = np.empty((len(rank), len(wavelengths)))
+    values[sample, channel] = column("value")
+    stderr = None
+    if stderr_rows is not None:
+        stderr = np.empty_like(values)
+        stderr[sample, channel] = stderr_rows
+    weight = None
+    if weight_rows is not None:
+        weight = np.empty(len(rank))
+        weight[sample[::-1]] = weight_rows[::-1]  # the first row of each geometry (the last assignment wins)
+        differs = np.flatnonzero(weight[sample] != weight_rows)
+        if differs.size:
+            row = int(differs[np.argmin(lines[differs])])
+            raise MeasurementFileError(
+                path,
+                int(lines[row]),
+                columns["weight"],
+                f"weight {weight_rows[row]:g} differs from the same geometry's weight at another wavelength: "
+                "a weight belongs to a geometry",
+            )
+    try:
+        return Measurements._adopt(
+            *np.ascontiguousarray(geometries[rank].T),
+            values,
+            stderr,
+            weight,
+            metadata,
+            str(path),
+            tuple(float(w) for w in wavelengths),
+        )
+    except ValueError as error:  # wavelengths that print alike
+        raise MeasurementFileError(path, int(lines[0]), columns["wavelength"], str(error)) from None
 
 
 def _format(value: float) -> str:
@@ -260,7 +370,18 @@ def write_csv(
     metadata = dict(measurements.metadata if metadata is None else metadata)
     names = list(ANGLE_COLUMNS)
     data = [measurements.theta_i, measurements.phi_i, measurements.theta_o, measurements.phi_o]
-    if measurements.channels == 1:
+    if measurements.spectral:  # one row per geometry and wavelength
+        count = measurements.channels
+        data = [np.repeat(a, count) for a in data]
+        names += ["wavelength", "value"]
+        data += [np.tile(measurements.wavelengths, len(measurements)), measurements.values.ravel()]
+        if measurements.stderr is not None:
+            names.append("stderr")
+            data.append(measurements.stderr.ravel())
+        if measurements.weight is not None:
+            names.append("weight")
+            data.append(np.repeat(measurements.weight, count))
+    elif measurements.channels == 1:
         names.append("value")
         data.append(measurements.values)
         if measurements.stderr is not None:
@@ -272,7 +393,7 @@ def write_csv(
         if measurements.stderr is not None:
             names += [f"stderr_{c}" for c in RGB_COLUMNS]
             data += list(measurements.stderr.T)
-    if measurements.weight is not None:
+    if measurements.weight is not None and not measurements.spectral:
         names.append("weight")
         data.append(measurements.weight)
     protect = [measurements.source] if measurements.source else []

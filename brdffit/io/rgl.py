@@ -28,8 +28,8 @@ evaluation below, follow Mitsuba 3's ``measured`` plugin
 ``RglTable`` evaluates a file at any directions (``brdffit synth --material
 FILE.bsdf``); ``read_rgl`` gives its samples as ``Measurements``: at every
 tabulated incidence, the directions ωo of the sample square's grid nodes
-(where the table is exact), with f_r as above.  Spectral files become linear
-sRGB (``brdffit/io/colour.py``) until brdffit has spectral channels.  The
+(where the table is exact), with f_r as above, one channel per wavelength
+for a spectral file (``Measurements.to_rgb`` makes them linear sRGB).  The
 format is written by ``data_synth.rgl`` from a microfacet model (it needs the
 model's D and σ, which measurements alone do not give).
 """
@@ -416,7 +416,7 @@ def read_rgl_table(path) -> RglTable:
 
 
 def read_rgl(path) -> Measurements:
-    """An RGL file's samples as ``Measurements`` (RGB; a spectral file as linear sRGB)."""
+    """An RGL file's samples as ``Measurements``: RGB, or one channel per wavelength for a spectral file."""
     table = read_rgl_table(path)
     wi, wo, values = table.grid_samples()
     metadata = {"format": "rgl", "converted_from": Path(path).name}
@@ -424,11 +424,16 @@ def read_rgl(path) -> Measurements:
         metadata["description"] = bytes(np.asarray(table.fields["description"], np.uint8)).decode("utf-8", "replace")[
             :500
         ]
-    if table.spectral:
-        from .colour import spectra_to_linear_srgb
-
-        values = spectra_to_linear_srgb(table.wavelengths, values)
-        metadata["colour"] = "linear sRGB from the file's spectra (CIE 1931 2°, D65)"
     theta_i, phi_i = degrees_from_vectors(wi)
     theta_o, phi_o = degrees_from_vectors(wo)
-    return Measurements(theta_i, phi_i, np.minimum(theta_o, 90.0), phi_o, values, metadata=metadata, source=str(path))
+    wavelengths = tuple(float(w) for w in table.wavelengths) if table.spectral else None
+    return Measurements(
+        theta_i,
+        phi_i,
+        np.minimum(theta_o, 90.0),
+        phi_o,
+        values,
+        metadata=metadata,
+        source=str(path),
+        wavelengths=wavelengths,
+    )

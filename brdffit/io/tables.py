@@ -27,15 +27,16 @@ class TabulatedMaterial:
     format: str
     source: str
 
-    def evaluate(self, theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
-        """Linear RGB f_r (n, 3) in 1/sr at angles in degrees; NaN where the table has no value."""
-        wi, wo = directions_from_degrees(*(np.asarray(a, float).ravel() for a in (theta_i, phi_i, theta_o, phi_o)))
-        values = np.asarray(self.table.lookup(wi, wo), np.float64)
-        if getattr(self.table, "spectral", False):
-            from .colour import spectra_to_linear_srgb
+    @property
+    def wavelengths(self) -> tuple[float, ...] | None:
+        """The wavelengths (nm) of a spectral table; ``None`` for an RGB one."""
+        wavelengths = getattr(self.table, "wavelengths", None)
+        return None if wavelengths is None else tuple(float(w) for w in wavelengths)
 
-            values = spectra_to_linear_srgb(self.table.wavelengths, values)
-        return values
+    def evaluate(self, theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
+        """f_r (n, channels) in 1/sr at angles in degrees (RGB, or one per wavelength); NaN where there is no value."""
+        wi, wo = directions_from_degrees(*(np.asarray(a, float).ravel() for a in (theta_i, phi_i, theta_o, phi_o)))
+        return np.asarray(self.table.lookup(wi, wo), np.float64)
 
     def describe(self) -> dict[str, Any]:
         """What ``brdffit.datasets.measure`` records in the measurements' metadata."""

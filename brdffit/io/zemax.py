@@ -38,8 +38,12 @@ lays it out, and libbsdf (``Reader/ZemaxBsdfReader.cpp``) and Ansys'
   nor the copies of the specular value (radial 0) on every azimuth's row;
   ``PlaneSymmetrical`` files hold azimuths 0–180°, read as they are (the
   mirror half is not invented).  The ``TIS`` of each block goes into the
-  metadata.  Only ``ScatterType BRDF`` and ``SpectralContent Monochrome`` are
-  read; XYZ files are refused with a clear message.
+  metadata.  Only ``ScatterType BRDF`` is read.
+* ``SpectralContent XYZ`` files hold three data sets, ``TristimulusX``,
+  ``TristimulusY`` and ``TristimulusZ``, each ``DataBegin`` … ``DataEnd``
+  with the blocks above; they are read as linear sRGB
+  (``brdffit.colour.xyz_to_linear_srgb``), and RGB measurements are written
+  as XYZ by the inverse matrix.
 
 The writer needs measurements on a grid of this format (every incidence and
 rotation × every azimuth × every radial angle above the surface), as a file
@@ -59,6 +63,7 @@ from ._text import degrees_from_vectors, fixed, number, read_lines
 from .csv import MeasurementFileError
 
 LISTS = ("SampleRotation", "AngleOfIncidence", "ScatterAzimuth", "ScatterRadial")
+TRISTIMULUS = ("TristimulusX", "TristimulusY", "TristimulusZ")  # the data sets of an XYZ file, in order
 SYMMETRIES = {
     "planesymmetrical": "PlaneSymmetrical",
     "asymmetrical": "Asymmetrical",
@@ -150,28 +155,37 @@ def read_zemax(path) -> Measurements:
             raise MeasurementFileError(path, tokens.last_line, 0, f"no {key} list: not a complete Zemax BSDF header")
     rotations = lists.get("SampleRotation", np.zeros(1))
     spectral = header.get("spectralcontent", "Monochrome")
-    if spectral.lower() != "monochrome":
-        raise MeasurementFileError(path, 1, 0, f"SpectralContent {spectral}: brdffit reads Monochrome Zemax files")
+    if spectral.lower() not in ("monochrome", "xyz"):
+        raise MeasurementFileError(
+            path, 1, 0, f"SpectralContent {spectral}: brdffit reads Monochrome and XYZ Zemax files"
+        )
+    sets = TRISTIMULUS if spectral.lower() == "xyz" else ("Monochrome",)
     scatter = header.get("scattertype", "BRDF")
     if scatter.upper() != "BRDF":
         raise MeasurementFileError(path, 1, 0, f"ScatterType {scatter}: brdffit reads reflection (BRDF) data")
-    if tokens.peek() is not None and tokens.peek().lower() == "monochrome":
-        tokens.next("Monochrome")
-    tokens.expect("DataBegin")
     incidences, azimuths, radials = lists["AngleOfIncidence"], lists["ScatterAzimuth"], lists["ScatterRadial"]
     if np.any((incidences < 0) | (incidences >= 90)):
         raise MeasurementFileError(path, 1, 0, "AngleOfIncidence values must lie in [0, 90) degrees")
-    table = np.empty((len(rotations), len(incidences), len(azimuths), len(radials)))
-    tis = np.empty((len(rotations), len(incidences)))
-    for r in range(len(rotations)):
-        for i in range(len(incidences)):
-            block = f"block {r * len(incidences) + i + 1} (rotation {rotations[r]:g}°, incidence {incidences[i]:g}°)"
-            tokens.expect("TIS")
-            tis[r, i] = tokens.number(f"the TIS of {block}")
-            for a in range(len(azimuths)):
-                for k in range(len(radials)):
-                    table[r, i, a, k] = tokens.number(f"value {k + 1} of row {a + 1} of {block}")
-    tokens.expect("DataEnd")
+    table = np.empty((len(rotations), len(incidences), len(azimuths), len(radials), len(sets)))
+    tis = np.empty((len(rotations), len(incidences), len(sets)))
+    for c, name in enumerate(sets):
+        if len(sets) > 1:
+            tokens.expect(name)
+        elif tokens.peek() is not None and tokens.peek().lower() == "monochrome":
+            tokens.next("Monochrome")
+        tokens.expect("DataBegin")
+        for r in range(len(rotations)):
+            for i in range(len(incidences)):
+                block = (
+                    f"{name + ' ' if len(sets) > 1 else ''}block {r * len(incidences) + i + 1} "
+                    f"(rotation {rotations[r]:g}°, incidence {incidences[i]:g}°)"
+                )
+                tokens.expect("TIS")
+                tis[r, i, c] = tokens.number(f"the TIS of {block}")
+                for a in range(len(azimuths)):
+                    for k in range(len(radials)):
+                        table[r, i, a, k, c] = tokens.number(f"value {k + 1} of row {a + 1} of {block}")
+        tokens.expect("DataEnd")
     rot, inc, azi, rad = np.meshgrid(rotations, incidences, azimuths, radials, indexing="ij")
     wo = grid_directions(rot, inc, azi, rad)
     # the specular direction (radial 0) is one measurement, repeated on every azimuth's row: read it once
@@ -184,17 +198,23 @@ def read_zemax(path) -> Measurements:
         "converted_from": path.name,
         "zemax_symmetry": header.get("symmetry", ""),
         "zemax_tis": {
-            f"{rotations[r]:g},{incidences[i]:g}": float(tis[r, i])
+            f"{rotations[r]:g},{incidences[i]:g}": float(tis[r, i, 0]) if len(sets) == 1 else tis[r, i].tolist()
             for r in range(len(rotations))
             for i in range(len(incidences))
         },
     }
+    values = table.reshape(-1, len(sets))[above]
+    if len(sets) > 1:
+        from ..colour import xyz_to_linear_srgb
+
+        values = xyz_to_linear_srgb(values)
+        metadata["colour"] = "linear sRGB from the file's CIE XYZ data sets (IEC 61966-2-1)"
     return Measurements._adopt(
         inc.ravel()[above],
         np.mod(rot.ravel()[above], 360.0),
         theta_o,
         phi_o,
-        table.ravel()[above],
+        np.ascontiguousarray(values[:, 0] if len(sets) == 1 else values),
         metadata=metadata,
         source=str(path),
     )
@@ -211,10 +231,22 @@ def scatter_angles(measurements: Measurements):
 
 
 def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) -> Path:
-    """Write mono ``measurements`` on a Zemax grid as a tabular BSDF file, atomically (module docstring)."""
+    """Write mono or RGB ``measurements`` on a Zemax grid as a tabular BSDF file, atomically (module docstring).
+
+    RGB is written as ``SpectralContent XYZ`` (linear sRGB to CIE XYZ, IEC 61966-2-1).
+    """
     path = Path(path)
-    if measurements.channels != 1:
-        raise ValueError(f"{path}: Zemax tabular BSDF files hold one channel (Monochrome); these measurements are RGB")
+    if measurements.spectral:
+        raise ValueError(
+            f"{path}: Zemax tabular BSDF files hold Monochrome or XYZ data, not {measurements.kind}; "
+            "convert the spectra first (--to-rgb)"
+        )
+    sets = TRISTIMULUS if measurements.channels == 3 else ("Monochrome",)
+    samples = measurements.values.reshape(len(measurements), -1)
+    if len(sets) > 1:
+        from ..colour import linear_srgb_to_xyz
+
+        samples = linear_srgb_to_xyz(samples)
     radial, azimuth = scatter_angles(measurements)
     radial, azimuth = np.round(radial, _DECIMALS), np.mod(np.round(azimuth, _DECIMALS), 360.0)
     specular = radial == 0.0
@@ -233,20 +265,19 @@ def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) ->
             f"{' × '.join(str(len(a)) for a in axes)} rotation × incidence × azimuth × radial values "
             f"for {len(measurements)} samples)"
         )
-    table = np.full([len(a) for a in axes], np.nan)
+    table = np.full([*(len(a) for a in axes), len(sets)], np.nan)
     r, i, k = (np.searchsorted(axes[n], keys[n]) for n in (0, 1, 3))
-    table[r[~specular], i[~specular], np.searchsorted(axes[2], azimuth[~specular]), k[~specular]] = measurements.values[
-        ~specular
-    ]
-    for rr, ii, kk, value in zip(r[specular], i[specular], k[specular], measurements.values[specular]):
+    table[r[~specular], i[~specular], np.searchsorted(axes[2], azimuth[~specular]), k[~specular]] = samples[~specular]
+    for rr, ii, kk, value in zip(r[specular], i[specular], k[specular], samples[specular]):
         table[rr, ii, :, kk] = value  # the specular value on every azimuth's row, as the format repeats it
-    below = grid_directions(*np.meshgrid(*axes, indexing="ij"))[:, 2] <= 1e-12
+    below = np.repeat(grid_directions(*np.meshgrid(*axes, indexing="ij"))[:, 2] <= 1e-12, len(sets))
     flat = table.ravel()
     missing = np.isnan(flat) & ~below
     if missing.any():
         raise ValueError(
             f"{path}: the measurements are not on a Zemax grid ({' × '.join(str(len(a)) for a in axes)} rotation × "
-            f"incidence × azimuth × radial angles, {int(missing.sum())} cells above the surface without a sample)"
+            f"incidence × azimuth × radial angles, {int(missing.sum()) // len(sets)} cells above the surface "
+            "without a sample)"
         )
     flat[below & np.isnan(flat)] = 0.0
     table = flat.reshape(table.shape)
@@ -256,14 +287,18 @@ def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) ->
     protect = [measurements.source] if measurements.source else []
     with atomic_write(path, overwrite=overwrite, protect=protect) as stream:
         stream.write("Source\tMeasured\n")
-        stream.write(f"Symmetry\t{symmetry}\nSpectralContent\tMonochrome\nScatterType\tBRDF\n")
+        content = "XYZ" if len(sets) > 1 else "Monochrome"
+        stream.write(f"Symmetry\t{symmetry}\nSpectralContent\t{content}\nScatterType\tBRDF\n")
         for name, axis in zip(LISTS, axes):
             stream.write(f"{name}\t{len(axis)}\n" + "\t".join(fixed(v) for v in axis) + "\n")
-        stream.write("\nMonochrome\nDataBegin\n")
-        for r, rotation in enumerate(axes[0]):
-            for i, incidence in enumerate(axes[1]):
-                stream.write(f"TIS {fixed(float(tis.get(f'{rotation:g},{incidence:g}', 0.0)))}\n")
-                for row in table[r, i]:
-                    stream.write("\t".join(fixed(v) for v in row) + "\n")
-        stream.write("DataEnd\n")
+        for c, name in enumerate(sets):
+            stream.write(f"\n{name}\nDataBegin\n")
+            for r, rotation in enumerate(axes[0]):
+                for i, incidence in enumerate(axes[1]):
+                    known = tis.get(f"{rotation:g},{incidence:g}", 0.0)
+                    known = known[c] if isinstance(known, list) and len(known) == len(sets) else known
+                    stream.write(f"TIS {fixed(float(known) if isinstance(known, (int, float)) else 0.0)}\n")
+                    for row in table[r, i, :, :, c]:
+                        stream.write("\t".join(fixed(v) for v in row) + "\n")
+            stream.write("DataEnd\n")
     return path

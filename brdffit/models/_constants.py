@@ -1,4 +1,3 @@
 """Constants the registry and the JAX evaluation share."""
 
-CHANNEL_NAMES = ("r", "g", "b")  # the channel suffixes of RGB models: kd_r … ks_b
 HORIZON = 1e-12  # cosines at or below this count as grazing (θ = 90° from degrees has cos θ = 6e-17)

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.custom_derivatives import SymbolicZero
 
-from ._constants import CHANNEL_NAMES, HORIZON
+from ._constants import HORIZON
 
 
 def specular(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
@@ -49,12 +49,12 @@ def brdf_for_fitting(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
 
 
 def _combine(model, params, lobe, valid):
-    """kd/π + ks · lobe, zero where ``valid`` is false (per channel for RGB)."""
+    """kd/π + ks · lobe, zero where ``valid`` is false (per channel for RGB and spectra)."""
     if model.channels == 1:
         value = params["kd"] / jnp.pi + params["ks"] * lobe
         return jnp.where(valid, value, 0.0)
-    kd = jnp.stack([jnp.asarray(params[f"kd_{c}"]) for c in CHANNEL_NAMES], axis=-1)
-    ks = jnp.stack([jnp.asarray(params[f"ks_{c}"]) for c in CHANNEL_NAMES], axis=-1)
+    kd = jnp.stack([jnp.asarray(params[f"kd{c}"]) for c in model.channel_suffixes], axis=-1)
+    ks = jnp.stack([jnp.asarray(params[f"ks{c}"]) for c in model.channel_suffixes], axis=-1)
     value = kd / jnp.pi + ks * lobe[..., None]
     return jnp.where(valid[..., None], value, 0.0)
 

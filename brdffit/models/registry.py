@@ -15,8 +15,9 @@ import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+from .._channels import channel_labels, checked_wavelengths
 from ..params import ParamSpec
-from ._constants import CHANNEL_NAMES, HORIZON  # noqa: F401 (HORIZON: re-exported, the documented name)
+from ._constants import HORIZON  # noqa: F401 (HORIZON: re-exported, the documented name)
 
 MASKING = ("separable", "correlated")
 
@@ -171,8 +172,12 @@ LOBES: dict[str, LobeSpec] = {
 _OPTION_VALUES = {"masking": MASKING}
 
 
-def _albedo_specs(channels: int) -> tuple[ParamSpec, ...]:
-    suffixes = [""] if channels == 1 else [f"_{c}" for c in CHANNEL_NAMES]
+def _channel_suffixes(channels: int, wavelengths: tuple[float, ...]) -> tuple[str, ...]:
+    return ("",) if channels == 1 else tuple(f"_{c}" for c in channel_labels(channels, wavelengths))
+
+
+def _albedo_specs(channels: int, wavelengths: tuple[float, ...] = ()) -> tuple[ParamSpec, ...]:
+    suffixes = _channel_suffixes(channels, wavelengths)
     kd = [ParamSpec(f"kd{s}", 0.1, 0.0, 1.0, "albedo", "diffuse albedo (f = kd/π)") for s in suffixes]
     ks = [ParamSpec(f"ks{s}", 0.5, 0.0, math.inf, "albedo", "specular scale") for s in suffixes]
     return tuple(kd + ks)
@@ -180,7 +185,7 @@ def _albedo_specs(channels: int) -> tuple[ParamSpec, ...]:
 
 @dataclass(frozen=True)
 class Model:
-    """A BRDF model ``kd/π + ks · Σ_k w_k S_k`` (one or more lobes), mono or RGB.
+    """A BRDF model ``kd/π + ks · Σ_k w_k S_k`` (one or more lobes), mono, RGB or spectral.
 
     Build one with ``get``; evaluate with ``brdf`` (directions as
     unit vectors in the local frame) or ``brdffit.evaluate`` (angles in
@@ -190,10 +195,11 @@ class Model:
     lobes: tuple[LobeSpec, ...]
     channels: int = 1
     options: tuple[tuple[str, object], ...] = ()
+    wavelengths: tuple[float, ...] = ()  # nm, one per channel, for spectral models; () for mono and RGB
     param_specs: tuple[ParamSpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        specs = list(_albedo_specs(self.channels))
+        specs = list(_albedo_specs(self.channels, self.wavelengths))
         counts: dict[str, int] = {}
         for index, lobe in enumerate(self.lobes):
             rank = counts.get(lobe.name, 0)
@@ -215,6 +221,16 @@ class Model:
     @property
     def name(self) -> str:
         return "+".join(lobe.name for lobe in self.lobes)
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        """``("value",)``, ``("r", "g", "b")`` or one name per wavelength (``"450nm"``)."""
+        return channel_labels(self.channels, self.wavelengths)
+
+    @property
+    def channel_suffixes(self) -> tuple[str, ...]:
+        """The suffix of each channel's kd and ks: ``("",)``, ``("_r", "_g", "_b")``, ``("_450nm", …)``."""
+        return _channel_suffixes(self.channels, self.wavelengths)
 
     @property
     def is_mixture(self) -> bool:
@@ -330,7 +346,7 @@ class Model:
     @property
     def shape_names(self) -> tuple[str, ...]:
         """The parameters S depends on: everything but kd and ks (per channel)."""
-        amplitudes = {p.name for p in _albedo_specs(self.channels)}
+        amplitudes = {p.name for p in _albedo_specs(self.channels, self.wavelengths)}
         return tuple(n for n in self.param_names if n not in amplitudes)
 
     def brdf_for_fitting(self, params, wi, wo):
@@ -373,11 +389,13 @@ def names() -> tuple[str, ...]:
     return tuple(LOBES)
 
 
-def get(name: str, *, channels: int = 1, **options) -> Model:
+def get(name: str, *, channels: int = 1, wavelengths=None, **options) -> Model:
     """The model called ``name``: a registered lobe or a mixture ``"a+b[+c…]"``.
 
     ``channels`` is 1 (mono, parameters kd, ks) or 3 (RGB: kd_r … ks_b, one
-    shared lobe shape).  Options: ``masking="separable" | "correlated"``
+    shared lobe shape); ``wavelengths`` (nm, increasing, at least two) make a
+    spectral model with one kd and ks per wavelength (kd_450nm …) and
+    ``channels`` = their number.  Options: ``masking="separable" | "correlated"``
     (Beckmann, GGX) and ``thread_phi`` (Heidrich–Seidel thread azimuth,
     degrees from X).
     """
@@ -390,8 +408,13 @@ def get(name: str, *, channels: int = 1, **options) -> Model:
             f"unknown model {unknown[0] if unknown else name!r}; valid models: {', '.join(LOBES)} "
             "(mixtures join names with '+', e.g. beckmann+beckmann)"
         )
-    if channels not in (1, 3):
-        raise ValueError(f"channels must be 1 (mono) or 3 (RGB), not {channels}")
+    if wavelengths is not None and len(wavelengths):
+        wavelengths = checked_wavelengths(wavelengths)
+        channels = len(wavelengths)
+    else:
+        wavelengths = ()
+        if channels not in (1, 3):
+            raise ValueError(f"channels must be 1 (mono) or 3 (RGB), not {channels} (spectral models need wavelengths)")
     lobes = tuple(LOBES[part] for part in parts)
     accepted = {opt: default for lobe in lobes for opt, default in lobe.options}
     for key, value in options.items():
@@ -405,4 +428,4 @@ def get(name: str, *, channels: int = 1, **options) -> Model:
             options[key] = float(value)
     if "jax" in sys.modules:  # a caller that uses JAX may pass the model to jax.jit
         register_with_jax()
-    return Model(lobes, channels, tuple(sorted(options.items())))
+    return Model(lobes, channels, tuple(sorted(options.items())), wavelengths)

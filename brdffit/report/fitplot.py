@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._channels import display_channel
 from ..data import Measurements
 from ..io._atomic import atomic_write
 
@@ -17,7 +18,7 @@ def plot_fit_slices(
     """PNG: data points and each fitted model's curve along the in-plane slices.
 
     One panel per incidence angle (up to ``max_incidences``); positive θo is
-    the specular side.  RGB data show the green channel.
+    the specular side.  RGB data show the green channel, spectra the wavelength nearest 555 nm.
     """
     import matplotlib
 
@@ -29,7 +30,7 @@ def plot_fit_slices(
     in_plane = m.in_plane()
     if in_plane.sum() < 3:
         raise ValueError(f"{m.source or 'measurements'}: no in-plane samples to plot")
-    channel = 1 if m.channels == 3 else None
+    channel = display_channel(m.channels, m.wavelengths or ())
     values = m.values if channel is None else m.values[:, channel]
     errors = None if m.stderr is None else (m.stderr if channel is None else m.stderr[:, channel])
     signed = m.signed_theta_o()
@@ -65,7 +66,9 @@ def plot_fit_slices(
         axis.grid(True, which="major", alpha=0.25)
     for axis in axes.ravel()[len(incidences) :]:
         axis.set_visible(False)
-    axes[0, 0].set_ylabel("BRDF (1/sr)" + (" — green" if channel is not None else ""))
+    axes[0, 0].set_ylabel(
+        "BRDF (1/sr)" + (f" — {'green' if not m.spectral else m.channel_names[channel]}" if channel is not None else "")
+    )
     axes[0, 0].legend(fontsize=7)
     figure.suptitle(
         title or f"{Path(m.source).name if m.source else 'measurements'}: fitted in-plane slices", fontsize=11

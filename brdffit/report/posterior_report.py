@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._channels import display_channel
 from .._format import MAX_DECIMALS, decimal_place, rounded_to, value_with_error
 from ..data import Measurements
 from ..io._atomic import atomic_folder
@@ -166,7 +167,7 @@ def _predictive_figure(post, measurements, plt):
     draws = post.samples[rng.choice(len(post.samples), size=min(150, len(post.samples)), replace=False)]
     parameters = {name: np.full(len(draws), value) for name, value in post.fixed.items()}
     parameters.update({name: draws[:, k] for k, name in enumerate(post.sample_names) if name != "ln_sigma"})
-    channel = 1 if m.channels == 3 else None
+    channel = display_channel(m.channels, m.wavelengths or ())
     values = m.values if channel is None else m.values[:, channel]
     columns = min(3, len(incidences))
     rows = int(np.ceil(len(incidences) / columns))

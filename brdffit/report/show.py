@@ -7,11 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .._channels import display_channel
 from ..data import Measurements
 from ..io._atomic import atomic_write
 
 # at most this many samples are drawn in a plot: more would fill the same pixels at the cost of memory and time
 MAX_DRAWN = 5_000
+MAX_CHANNEL_LINES = 12  # a spectrum with more wavelengths is summarised, not listed
 
 
 def _range(values) -> str:
@@ -40,14 +42,18 @@ def summarize(measurements: Measurements) -> str:
     in_plane = m.in_plane()
     lines = [
         f"file          {m.source or '(in memory)'}",
-        f"samples       {len(m)}  ({'RGB' if m.channels == 3 else 'mono'}; "
-        f"{int(in_plane.sum())} in the plane of incidence)",
+        f"samples       {len(m)}  ({m.kind}; {int(in_plane.sum())} in the plane of incidence)",
         f"theta_i       {_range(m.theta_i)} deg  ({_distinct(np.round(m.theta_i, 6))} distinct)",
         f"phi_i         {_range(m.phi_i)} deg",
         f"theta_o       {_range(m.theta_o)} deg",
         f"phi_o         {_range(m.phi_o)} deg",
     ]
-    for index, name in enumerate(m.channel_names):
+    shown = range(m.channels)
+    if m.channels > MAX_CHANNEL_LINES:  # a long spectrum: every wavelength's range in one line, then a few
+        lines.append(f"{'all':<13} {_range(m.values)} 1/sr  over {m.channels} wavelengths")
+        shown = sorted({0, display_channel(m.channels, m.wavelengths), m.channels - 1})
+    for index in shown:
+        name = m.channel_names[index]
         v = m.values if m.channels == 1 else m.values[:, index]
         lines.append(f"{name:<13} {_range(v)} 1/sr  (median {np.median(v):.4g}; {int(np.sum(v <= 0))} ≤ 0)")
     if m.stderr is None:
@@ -71,7 +77,7 @@ def plot_slices(measurements: Measurements, path, *, protect=()) -> Path:
 
     Without in-plane samples it plots value against the half-angle θh.
     Positive θo is the specular side.  Only samples with a positive value
-    (green for RGB) are drawn, at most ``MAX_DRAWN`` of them, evenly spaced
+    (green for RGB, the wavelength nearest 555 nm for spectra) are drawn, at most ``MAX_DRAWN`` of them, evenly spaced
     through the file (the title says how many).  Written atomically.
     """
     import matplotlib
@@ -82,7 +88,7 @@ def plot_slices(measurements: Measurements, path, *, protect=()) -> Path:
     from .._angles import directions_from_degrees, half_angle_degrees
 
     m = measurements
-    channel = 1 if m.channels == 3 else None  # green carries luminance
+    channel = display_channel(m.channels, m.wavelengths or ())  # green (or 555 nm) carries luminance
     name = Path(m.source).name if m.source else "measurements"
     figure, axes = plt.subplots(figsize=(7.5, 4.8), dpi=110)
     in_plane = m.in_plane()
@@ -141,7 +147,10 @@ def plot_slices(measurements: Measurements, path, *, protect=()) -> Path:
         axes.set_xlabel("half-angle θh (deg)")
         axes.set_title(f"{name}: value against θh{shown}")
     axes.set_yscale("log")
-    axes.set_ylabel("BRDF (1/sr)" + (" — green channel" if channel is not None else ""))
+    axes.set_ylabel(
+        "BRDF (1/sr)"
+        + (f" — {'green channel' if not m.spectral else m.channel_names[channel]}" if channel is not None else "")
+    )
     axes.grid(True, which="both", alpha=0.25)
     figure.tight_layout()
     with atomic_write(path, "wb", protect=protect) as stream:

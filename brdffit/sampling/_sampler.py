@@ -151,7 +151,7 @@ def posterior(
     from ..models import get
 
     if isinstance(model, str):
-        model = get(model, channels=measurements.channels, **dict(options or {}))
+        model = get(model, channels=measurements.channels, wavelengths=measurements.wavelengths, **dict(options or {}))
     nuisance = measurements.stderr is None
     likelihood = likelihood or ("gaussian" if not nuisance else "lognormal")
     if likelihood not in LIKELIHOODS:

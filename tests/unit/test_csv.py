@@ -152,9 +152,10 @@ def test_the_fast_path_equals_the_line_by_line_reader(tmp_path, rng):
     lines = text.splitlines()
     fast = _read_fast(path)
     assert fast is not None
-    start, header, columns, metadata, table = fast
+    start, header, columns, metadata, table, numbers = fast
     assert (start, header, columns, metadata) == _header(path, lines)
-    assert np.array_equal(table, _read_lines(path, lines, start, header))
+    slow_table, slow_numbers = _read_lines(path, lines, start, header)
+    assert np.array_equal(table, slow_table) and np.array_equal(numbers, slow_numbers)
     assert metadata == {"model": {"name": "x"}}
     # a blank line and a comment among the rows: the line-by-line reader, with the same result
     odd = tmp_path / "odd.csv"

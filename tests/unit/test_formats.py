@@ -19,6 +19,8 @@ from brdffit.cli import main
 from brdffit.io import FORMATS, detect, read_measurements, write_measurements
 from brdffit.io.utia import SHAPE, grid_angles, read_utia_table
 
+ANGLES = ("theta_i", "phi_i", "theta_o", "phi_o")
+
 CORNELL = (
     "LAB_NAME Cornell University, Program of Computer Graphics\r\n"
     "SAMPLE_NAME Krylon Blue\r\n"
@@ -57,6 +59,11 @@ TIS 0.25
 8\t13\t14
 DataEnd
 """
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
 
 
 def _measurements(rng, n=60, rgb=False, stderr=False):
@@ -156,8 +163,28 @@ def test_zemax_angles_follow_the_specular_frame(tmp_path):
 def test_zemax_writer_needs_a_grid(tmp_path, rng):
     with pytest.raises(ValueError, match="not on a Zemax grid"):
         write_measurements(_measurements(rng), tmp_path / "x.bsdf")
-    with pytest.raises(ValueError, match="one channel"):
-        write_measurements(_measurements(rng, rgb=True), tmp_path / "x.bsdf", "zemax")
+    spectral = _measurements(rng, rgb=True)
+    spectral = Measurements(*(getattr(spectral, a) for a in ANGLES), spectral.values, wavelengths=(450, 550, 650))
+    with pytest.raises(ValueError, match="Monochrome or XYZ data, not spectral"):
+        write_measurements(spectral, tmp_path / "x.bsdf", "zemax")
+
+
+def test_zemax_xyz_files_are_linear_srgb_both_ways(tmp_path):
+    mono = read_measurements(_write(tmp_path / "mono.bsdf", ZEMAX))
+    colours = np.array([0.9, 0.5, 0.2])
+    rgb = Measurements(*(getattr(mono, a) for a in ANGLES), mono.values[:, None] * colours, metadata=mono.metadata)
+    path = write_measurements(rgb, tmp_path / "rgb.bsdf")
+    text = path.read_text()
+    assert "SpectralContent\tXYZ" in text and text.count("DataBegin") == 3 and "TristimulusZ\nDataBegin" in text
+    back = read_measurements(path)
+    assert back.channels == 3 and not back.spectral and "XYZ" in back.metadata["colour"]
+    np.testing.assert_allclose(back.values, rgb.values, rtol=1e-12)
+    np.testing.assert_allclose(back.theta_o, rgb.theta_o, atol=1e-9)
+    # Y is luminance: a grey sample is X = 0.9505 Y, Z = 1.089 Y (the D65 white point)
+    grey = Measurements(*(getattr(mono, a) for a in ANGLES), mono.values[:, None] * np.ones(3), metadata=mono.metadata)
+    body = write_measurements(grey, tmp_path / "grey.bsdf").read_text().split("DataBegin")
+    first = [float(block.split("TIS")[1].split()[1]) for block in body[1:]]  # the first value of each data set
+    np.testing.assert_allclose(np.array(first) / first[1], [0.95047, 1.0, 1.08883], atol=2e-4)
 
 
 def test_utia_grid_round_trip_and_interpolation(tmp_path, rng):
@@ -210,7 +237,11 @@ BAD = [
         r"x\.astm:3:5: expected 5 values, found 4",
     ),
     ("x.astm", "NUM_POINTS 2\nVARS theta_i,phi_i,theta_s,phi_s,R\n0.1,0,0.1,3,1\n", r"x\.astm:3: NUM_POINTS says 2"),
-    ("x.astm", "VARS theta_i,phi_i,theta_s,phi_s,400nm,500nm\n0.1,0,0.1,3,1,1\n", r"x\.astm:1:6: 2 spectral columns"),
+    (
+        "x.astm",
+        "VARS theta_i,phi_i,theta_s,phi_s,500nm,400nm\n0.1,0,0.1,3,1,1\n",
+        r"x\.astm:1:6: spectral columns 500nm … 400nm: .*wavelengths must increase",
+    ),
     ("x.astm", "VARS theta_i,phi_i,theta_s,phi_s,R\n2.0,0,0.1,3,1\n", r"x\.astm:2:1: zenith 114.59"),
     ("x.astm", "SAMPLE_NAME nothing else\n", r"x\.astm:1: no VARS line"),
     ("x.alta", "#DIM 4\n1 2 3 4\n", r"x\.alta:1:6: #DIM must give two integers"),
@@ -224,7 +255,7 @@ BAD = [
         ZEMAX.replace("Monochrome\nDataBegin", "TristimulusX\nDataBegin").replace(
             "Content  Monochrome", "Content  XYZ"
         ),
-        "SpectralContent XYZ",
+        r"x\.bsdf:\d+: the file ends where TristimulusY should be",
     ),
     ("x.bin", "not a UTIA file", r"x\.bin:0: 15 bytes; a UTIA BRDF file holds 1990656"),
 ]
@@ -251,7 +282,7 @@ def test_convert_between_formats_from_the_command_line(tmp_path, rng, capsys):
     assert main(["show", str(tmp_path / "m.txt"), "--no-plot"]) == 0
     assert "60  (RGB" in capsys.readouterr().out
     assert main(["convert", str(source), str(tmp_path / "m.bsdf")]) == 2
-    assert "one channel" in capsys.readouterr().err
+    assert "not on a Zemax grid" in capsys.readouterr().err
     assert main(["convert", str(source), str(source), "--to", "csv", "--force"]) == 2
     assert "refusing to overwrite the input" in capsys.readouterr().err
 
@@ -266,6 +297,8 @@ SEEDS = [
         "# model: beckmann\ntheta_i,phi_i,theta_o,phi_o,value,stderr\n30,0,30,180,1.5,0.01\n10,0,20,90,0.5,0.01\n",
     ),
     ("y.csv", "# lumos\n10 0 -20 0 0.5\n30 0 30 0 1.25\n"),
+    ("z.csv", "theta_i,phi_i,theta_o,phi_o,wavelength,value\n30,0,30,180,450,1.5\n30,0,30,180,550,1.4\n"),
+    ("s.astm", "VARS theta_i,phi_i,theta_s,phi_s,450nm,550nm\n0.5,0,0.5,3.1,1,2\n0.1,0,0.2,3,0.5,0.6\n"),
 ]
 
 

@@ -15,8 +15,8 @@ import pytest
 
 from brdffit import MeasurementFileError
 from brdffit.cli import main
+from brdffit.colour import spectra_to_linear_srgb
 from brdffit.io import detect, read_measurements
-from brdffit.io.colour import spectra_to_linear_srgb
 from brdffit.io.rgl import read_rgl_table, read_tensor_file, write_tensor_file
 from data_synth import rgl as synth_rgl
 
@@ -87,13 +87,20 @@ def test_measurements_at_the_table_nodes_are_the_material(tmp_path):
     assert np.median(error) < 2e-3 and np.percentile(error, 90) < 1e-2
 
 
-def test_spectral_files_become_linear_srgb(tmp_path):
+def test_spectral_files_are_spectral_measurements_and_grey_when_flat(tmp_path):
     wavelengths = np.linspace(360, 830, 24)
     path = synth_rgl.write_ggx(tmp_path / "white.bsdf", alpha_x=0.3, wavelengths=wavelengths, reflectance=np.ones(24))
     m = read_measurements(path)
-    # a spectrally flat material is grey: equal linear sRGB channels
-    np.testing.assert_allclose(m.values[:, 1] / m.values[:, 0], 1.0, atol=3e-4)
-    np.testing.assert_allclose(m.values[:, 2] / m.values[:, 0], 1.0, atol=3e-4)
+    assert m.spectral and m.channels == 24 and m.wavelengths == tuple(float(w) for w in wavelengths.astype(np.float32))
+    np.testing.assert_allclose(
+        m.values, np.repeat(m.values[:, :1], 24, axis=1), rtol=1e-6
+    )  # flat: every wavelength alike
+    rgb = m.to_rgb()
+    # a spectrally flat material is grey: equal linear sRGB channels, each the spectrum's value
+    assert rgb.channels == 3 and not rgb.spectral
+    np.testing.assert_allclose(rgb.values[:, 1] / rgb.values[:, 0], 1.0, atol=3e-4)
+    np.testing.assert_allclose(rgb.values[:, 2] / rgb.values[:, 0], 1.0, atol=3e-4)
+    np.testing.assert_allclose(rgb.values[:, 1], m.values[:, 0], rtol=3e-4)
 
 
 def test_linear_srgb_against_colour_sciences_own_integration():

@@ -41,9 +41,37 @@ def _weights(wavelengths: tuple[float, ...]) -> np.ndarray:
     return xyz @ to_rgb.T  # (wavelengths, 3)
 
 
-def spectra_to_linear_srgb(wavelengths, values) -> np.ndarray:
-    """Linear sRGB (…, 3) of spectra ``values`` (…, len(wavelengths)) sampled at ``wavelengths`` (nm)."""
+def linear_srgb_matrix(wavelengths) -> np.ndarray:
+    """M (len(wavelengths), 3): linear sRGB = spectrum @ M, for spectra sampled at ``wavelengths`` (nm)."""
     wavelengths = tuple(float(w) for w in np.asarray(wavelengths, np.float64))
     if list(wavelengths) != sorted(wavelengths) or len(set(wavelengths)) != len(wavelengths):
         raise ValueError("wavelengths must increase")
-    return np.asarray(values, np.float64) @ _weights(wavelengths)
+    matrix = _weights(wavelengths).view()
+    matrix.setflags(write=False)  # the cached matrix is shared
+    return matrix
+
+
+def xyz_to_linear_srgb(values) -> np.ndarray:
+    """Linear sRGB (…, 3) of CIE XYZ values (…, 3): IEC 61966-2-1's matrix (D65 white, so no adaptation)."""
+    import colour
+
+    to_rgb = np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB, np.float64)
+    return np.asarray(values, np.float64) @ to_rgb.T
+
+
+def linear_srgb_to_xyz(values) -> np.ndarray:
+    """CIE XYZ (…, 3) of linear sRGB values (…, 3): the exact inverse of ``xyz_to_linear_srgb``.
+
+    The inverse of the standard's (rounded) XYZ-to-sRGB matrix, not colour-science's
+    ``matrix_RGB_to_XYZ`` from the primaries (they differ by 1e-4), so that writing
+    and reading back is the identity.
+    """
+    import colour
+
+    to_rgb = np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB, np.float64)
+    return np.linalg.solve(to_rgb, np.asarray(values, np.float64).reshape(-1, 3).T).T.reshape(np.shape(values))
+
+
+def spectra_to_linear_srgb(wavelengths, values) -> np.ndarray:
+    """Linear sRGB (…, 3) of spectra ``values`` (…, len(wavelengths)) sampled at ``wavelengths`` (nm)."""
+    return np.asarray(values, np.float64) @ linear_srgb_matrix(wavelengths)
