@@ -71,7 +71,8 @@ plugins:
 
 nav:
   - Getting started: index.md
-  - Measurement files and formats: measurements.md
+  - Measurement files: measurements.md
+  - File formats: formats.md
   - Models: models.md
   - Fitting: fitting.md
   - Posterior: posterior.md

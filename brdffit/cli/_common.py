@@ -67,7 +67,7 @@ def add_format_argument(parser, flag="--format", dest=None, what="input") -> Non
     """``--format`` with every format brdffit reads (``brdffit/io/formats.py``), default ``auto``."""
     from ..io import FORMATS
 
-    names = [name for name, f in FORMATS.items() if what == "input" or f.writer is not None]
+    names = [name for name, f in FORMATS.items() if what == "input" or f.writable]
     parser.add_argument(
         flag,
         dest=dest,

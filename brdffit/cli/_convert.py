@@ -28,11 +28,13 @@ def run(args) -> int:
     from ..io import FORMATS, detect, write_measurements
     from ._common import read
 
+    target = detect(args.output, for_writing=True) if args.output_format == "auto" else FORMATS[args.output_format]
+    if target.writer is None and target.table_writer is not None:
+        return _convert_table(args, target)
     measurements = read(args.input, args.input_format, args.to_rgb)
     source = measurements.metadata.get("format") or (
         detect(args.input).name if args.input_format == "auto" else args.input_format
     )
-    target = detect(args.output, for_writing=True) if args.output_format == "auto" else FORMATS[args.output_format]
     write_measurements(measurements, args.output, target.name, overwrite=args.force)
     print(
         f"wrote {args.output}: {len(measurements)} {measurements.kind} samples "
@@ -42,4 +44,23 @@ def run(args) -> int:
     lost = [name for name in dropped if name not in target.keeps]
     if lost:
         print(f"note: {target.title} files hold no {' or '.join(lost)}: not written")
+    return 0
+
+
+def _convert_table(args, target) -> int:
+    """A format written from a material known everywhere (RGL): the input must be a table (MERL, UTIA, RGL)."""
+    from ..io.tables import load_table
+
+    try:
+        material = load_table(args.input, args.input_format)
+    except ValueError as error:
+        raise ValueError(
+            f"{error}; an {target.title} is written from a table (MERL, UTIA or RGL file), "
+            "not from measurements at scattered directions"
+        ) from None
+    if args.to_rgb:
+        material = material.as_rgb()
+    target.write_table(material, args.output, overwrite=args.force)
+    kind = f"spectral ({len(material.wavelengths)} wavelengths)" if material.wavelengths else "RGB"
+    print(f"wrote {args.output}: the {kind} {material.format} table {args.input} as an {target.title}")
     return 0

@@ -30,7 +30,9 @@ class Format:
     ``reader`` and ``writer`` are ``"module:function"`` within ``brdffit.io``;
     ``sniff`` says whether a file's first bytes are of this format (``None``:
     known by its extension only); ``keeps`` names the optional columns
-    (``stderr``, ``weight``) that the format can hold.
+    (``stderr``, ``weight``) that the format can hold.  ``table_writer`` writes
+    a format that needs a material evaluable everywhere (a MERL, UTIA or RGL
+    table) rather than measurements: ``brdffit convert TABLE OUT`` uses it.
     """
 
     name: str
@@ -40,6 +42,11 @@ class Format:
     writer: str | None = None
     sniff: Callable[[bytes], bool] | None = None
     keeps: tuple[str, ...] = ()
+    table_writer: str | None = None
+
+    @property
+    def writable(self) -> bool:
+        return self.writer is not None or self.table_writer is not None
 
     def read(self, path) -> Measurements:
         """Read ``path`` in this format."""
@@ -47,9 +54,21 @@ class Format:
 
     def write(self, measurements: Measurements, path, *, overwrite: bool = False) -> Path:
         """Write ``measurements`` to ``path`` in this format (atomically; an existing file only with ``overwrite``)."""
+        if self.writer is None and self.table_writer is not None:
+            raise ValueError(
+                f"{path}: an {self.title} is written from a material known at every direction (a MERL, UTIA or RGL "
+                f"table: brdffit convert TABLE {Path(path).name} --to {self.name}; or a model: "
+                "brdffit.io.rgl_writer.write_rgl), not from measurements at scattered directions"
+            )
         if self.writer is None:
             raise ValueError(f"{self.name} ({self.title}) is read only: brdffit does not write it")
         return _resolve(self.writer)(measurements, path, overwrite=overwrite)
+
+    def write_table(self, material, path, *, overwrite: bool = False) -> Path:
+        """Write a tabulated ``material`` (``brdffit.io.tables.TabulatedMaterial``) to ``path`` in this format."""
+        if self.table_writer is None:
+            raise ValueError(f"{self.name} ({self.title}) is written from measurements, not from a table")
+        return _resolve(self.table_writer)(material, path, overwrite=overwrite)
 
 
 def _resolve(location: str) -> Callable:
@@ -143,7 +162,15 @@ FORMATS: dict[str, Format] = {
             _is_zemax,
         ),
         Format("utia", "UTIA BRDF database .bin", (".bin",), "utia:read_utia", "utia:write_utia"),
-        Format("rgl", "RGL material database .bsdf (tensor file)", (".bsdf",), "rgl:read_rgl", None, _is_tensor_file),
+        Format(
+            "rgl",
+            "RGL material database .bsdf (tensor file)",
+            (".bsdf",),
+            "rgl:read_rgl",
+            None,
+            _is_tensor_file,
+            table_writer="rgl_writer:write_rgl",
+        ),
     )
 }
 

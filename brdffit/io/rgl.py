@@ -30,8 +30,9 @@ FILE.bsdf``); ``read_rgl`` gives its samples as ``Measurements``: at every
 tabulated incidence, the directions ωo of the sample square's grid nodes
 (where the table is exact), with f_r as above, one channel per wavelength
 for a spectral file (``Measurements.to_rgb`` makes them linear sRGB).  The
-format is written by ``data_synth.rgl`` from a microfacet model (it needs the
-model's D and σ, which measurements alone do not give).
+format is written from any material that can be evaluated at every direction
+(a table or a model) by ``brdffit.io.rgl_writer``; scattered measurements give
+no such material.
 """
 
 from __future__ import annotations
@@ -107,8 +108,11 @@ def read_tensor_file(path) -> dict[str, np.ndarray]:
     return fields
 
 
-def write_tensor_file(path, fields, *, overwrite: bool = False) -> Path:
-    """Write ``fields`` (name → array or text) as a tensor file, atomically; data aligned to 8 bytes."""
+def write_tensor_file(path, fields, *, overwrite: bool = False, protect=()) -> Path:
+    """Write ``fields`` (name → array or text) as a tensor file, atomically; data aligned to 8 bytes.
+
+    ``protect`` lists input files that must never be the target.
+    """
     from ._atomic import atomic_write
 
     arrays = {
@@ -123,17 +127,18 @@ def write_tensor_file(path, fields, *, overwrite: bool = False) -> Path:
         offsets[name] = position
         position += array.nbytes
     for name, array in arrays.items():
-        if array.dtype.newbyteorder("=") not in CODES and array.dtype not in CODES:
+        native = array.dtype.newbyteorder("=")
+        if native not in CODES:
             raise ValueError(f"field {name!r}: a tensor file cannot hold {array.dtype}")
         encoded = name.encode("utf-8")
-        code = CODES[np.dtype(array.dtype.newbyteorder("="))]
+        code = CODES[native]
         header += struct.pack("<H", len(encoded)) + encoded
         header += struct.pack("<HBQ", array.ndim, code, offsets[name]) + struct.pack(f"<{array.ndim}Q", *array.shape)
     out = bytearray(position)
     out[: len(header)] = header
     for name, array in arrays.items():
         out[offsets[name] : offsets[name] + array.nbytes] = array.astype(array.dtype.newbyteorder("<")).tobytes()
-    with atomic_write(path, mode="wb", overwrite=overwrite) as stream:
+    with atomic_write(path, mode="wb", overwrite=overwrite, protect=protect) as stream:
         stream.write(bytes(out))
     return Path(path)
 

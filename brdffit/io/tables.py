@@ -19,6 +19,19 @@ import numpy as np
 from .._angles import directions_from_degrees
 
 
+@dataclass(frozen=True)
+class _LinearSrgb:
+    """A spectral table seen in linear sRGB."""
+
+    spectral: Any
+    wavelengths = None
+
+    def lookup(self, wi, wo) -> np.ndarray:
+        from ..colour import spectra_to_linear_srgb
+
+        return spectra_to_linear_srgb(self.spectral.wavelengths, self.spectral.lookup(wi, wo))
+
+
 @dataclass(frozen=True, eq=False)
 class TabulatedMaterial:
     """A measured material held as a table: ``table.lookup(ωi, ωo)`` gives f_r (…, channels)."""
@@ -38,16 +51,22 @@ class TabulatedMaterial:
         wi, wo = directions_from_degrees(*(np.asarray(a, float).ravel() for a in (theta_i, phi_i, theta_o, phi_o)))
         return np.asarray(self.table.lookup(wi, wo), np.float64)
 
+    def as_rgb(self) -> TabulatedMaterial:
+        """The material in linear sRGB (``brdffit.colour``): a spectral table converted at every lookup."""
+        if self.wavelengths is None:
+            return self
+        return TabulatedMaterial(_LinearSrgb(self.table), self.format, self.source)
+
     def describe(self) -> dict[str, Any]:
         """What ``brdffit.datasets.measure`` records in the measurements' metadata."""
         return {"material": Path(self.source).name, "material_source": self.source, "material_format": self.format}
 
 
-def load_table(path) -> TabulatedMaterial:
+def load_table(path, format: str = "auto") -> TabulatedMaterial:
     """The tabulated material in ``path`` (a MERL ``.binary``, UTIA ``.bin`` or RGL ``.bsdf`` file)."""
-    from .formats import detect
+    from .formats import detect, format_named
 
-    found = detect(path).name
+    found = detect(path).name if format in (None, "auto") else format_named(format).name
     if found == "merl":
         from .merl import read_merl
 
@@ -61,7 +80,5 @@ def load_table(path) -> TabulatedMaterial:
 
         table = read_rgl_table(path)
     else:
-        raise ValueError(
-            f"{path}: a {found} file is a list of samples, not a table; --material takes MERL, UTIA or RGL"
-        )
+        raise ValueError(f"{path}: a {found} file is a list of samples, not a table (a MERL, UTIA or RGL file)")
     return TabulatedMaterial(table, found, str(path))

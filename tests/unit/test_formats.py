@@ -209,6 +209,25 @@ def test_utia_grid_round_trip_and_interpolation(tmp_path, rng):
         write_measurements(_measurements(rng, rgb=True), tmp_path / "x.bin")
 
 
+def test_utia_layout_by_a_model_written_and_fitted_back(tmp_path):
+    """A UTIA file of analytic GGX (α = 0.25): each incidence's brightest cell is its mirror direction
+    (θv = θi, φv = φi + 180°, the published θi × φi × θv × φv order), and the fit gives α back within 2 %."""
+    from brdffit._angles import directions_from_degrees
+    from data_synth.rgl import ggx_brdf
+
+    angles = [a.ravel() for a in grid_angles()]
+    wi, wo = directions_from_degrees(*angles)
+    values = ggx_brdf(wi, wo, 0.25, 0.25, (0.8, 0.5, 0.3)) + np.array([0.1, 0.2, 0.3]) / np.pi
+    path = write_measurements(Measurements(*angles, values), tmp_path / "ggx.bin")
+    rgb = read_utia_table(path).rgb  # (θi, φi, θv, φv, channel)
+    for ti, pi in [(1, 0), (2, 5), (2, 30), (1, 47)]:  # (at grazing incidence GGX peaks off the mirror)
+        brightest = np.unravel_index(np.argmax(rgb[ti, pi, :, :, 0]), rgb.shape[2:4])
+        assert brightest == (ti, (pi + 24) % 48)
+    result = brdffit.fit(read_measurements(path), "ggx")
+    assert result.values["alpha"] == pytest.approx(0.25, rel=0.02)
+    assert result.values["kd_b"] == pytest.approx(0.3, rel=0.02)
+
+
 def test_recognising_formats(tmp_path):
     (tmp_path / "plain.csv").write_text("theta_i,phi_i,theta_o,phi_o,value\n10,0,10,180,1\n")
     (tmp_path / "lumos.csv").write_text("# zenith azimuth ...\n10 0 -10 0 0.5\n")

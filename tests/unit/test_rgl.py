@@ -1,7 +1,8 @@
 """RGL ``.bsdf`` files: evaluated as Mitsuba 3's ``measured`` plugin evaluates the same file.
 
-The files are written by ``data_synth.rgl`` from anisotropic GGX (a truth
-to compare with); Mitsuba reads them with its own tensor reader and
+The files are written by ``data_synth.rgl`` from anisotropic GGX with its
+analytic NDF, or by brdffit's own writer (``brdffit.io.rgl_writer``) from the
+BRDF alone (a truth to compare with); Mitsuba reads them with its own tensor reader and
 ``Marginal2D`` warps, so the comparison is with an independent
 implementation.  Mitsuba works in float32: agreement to 1e-4 relative.
 """
@@ -13,11 +14,13 @@ import warnings
 import numpy as np
 import pytest
 
+import brdffit
 from brdffit import MeasurementFileError
 from brdffit.cli import main
 from brdffit.colour import spectra_to_linear_srgb
 from brdffit.io import detect, read_measurements
-from brdffit.io.rgl import read_rgl_table, read_tensor_file, write_tensor_file
+from brdffit.io.rgl import read_rgl_table, read_tensor_file, u_to_theta, write_tensor_file
+from brdffit.io.rgl_writer import ndf_from_retroreflection, write_rgl
 from data_synth import rgl as synth_rgl
 
 mi = pytest.importorskip("mitsuba")
@@ -148,6 +151,71 @@ def test_synth_measures_a_table_file_on_any_design(tmp_path, capsys):
     wi, wo = m.directions()
     expected = read_rgl_table(path).lookup(wi, wo)
     np.testing.assert_allclose(m.values, expected, rtol=1e-12)
-    with pytest.raises(SystemExit, match="2"):  # RGL is read only
-        main(["convert", str(path), str(tmp_path / "m.bsdf"), "--to", "rgl"])
-    assert "invalid choice: 'rgl'" in capsys.readouterr().err
+
+
+def _ggx(alpha, reflectance=(0.9, 0.6, 0.3)):
+    return lambda wi, wo: synth_rgl.ggx_brdf(wi, wo, alpha, alpha, reflectance)
+
+
+def test_a_file_written_from_a_model_is_the_model_in_mitsuba_and_here(tmp_path, rng):
+    """brdffit's writer, from an analytic GGX: Mitsuba and brdffit read the same values, and they are the model's."""
+    brdf = _ggx(0.3)
+    path = write_rgl(brdf, tmp_path / "written.bsdf")
+    table = read_rgl_table(path)
+    wi, wo = _directions(rng, 150), _directions(rng, 150)
+    theirs = _mitsuba(path, "scalar_rgb", wi, wo)
+    scale = np.maximum(np.abs(theirs).max(axis=1, keepdims=True), 1e-3)
+    assert np.max(np.abs(table.brdf_cos(wi, wo) - theirs) / scale) < 1e-4
+    # on the lobe (f above a fifth of its peak), around the mirror directions of 2,000 incidences
+    wi = _directions(rng, 2000)
+    wo = wi * np.array([-1.0, -1.0, 1.0]) + 0.3 * rng.standard_normal(wi.shape)
+    wo[:, 2] = np.abs(wo[:, 2])
+    wo /= np.linalg.norm(wo, axis=1, keepdims=True)
+    truth = brdf(wi, wo) * wo[:, 2:3]
+    lobe = truth[:, 0] > 0.2 * truth[:, 0].max()
+    error = np.abs(table.brdf_cos(wi, wo) - truth).max(axis=1)[lobe] / truth.max(axis=1)[lobe]
+    assert lobe.sum() > 500 and np.percentile(error, 90) < 0.01
+    # the NDF found from the retro-reflection by power iteration is GGX's own, to 2 % up to θ = 45°; beyond,
+    # the writer's assumption G2(ω, ω) = G1(ω) departs from this material's separable G1(ω)² (6.8 % at 61°)
+    u = np.linspace(0.0, 1.0, 64)
+    theta = u_to_theta(u)
+    d, _ = ndf_from_retroreflection(brdf, theta, u)
+    exact = synth_rgl.ggx_ndf(np.stack([np.sin(theta), 0 * theta, np.cos(theta)], axis=-1), 0.3, 0.3)
+    near = theta < np.radians(45)
+    np.testing.assert_allclose(d[near], exact[near], rtol=0.02)
+
+
+def test_fitting_a_written_file_recovers_the_roughness(tmp_path):
+    path = write_rgl(_ggx(0.25), tmp_path / "ggx.bsdf")
+    result = brdffit.fit(read_measurements(path), "ggx")
+    assert result.values["alpha"] == pytest.approx(0.25, rel=0.02)
+
+
+def test_converting_tables_to_rgl(tmp_path, capsys):
+    source = synth_rgl.write_ggx(tmp_path / "ggx.bsdf", alpha_x=0.3)
+    out = tmp_path / "again.bsdf"
+    assert main(["convert", str(source), str(out), "--to", "rgl"]) == 0
+    assert "the RGB rgl table" in capsys.readouterr().out
+    wi, wo = _directions(np.random.default_rng(3), 400), _directions(np.random.default_rng(4), 400)
+    before, after = read_rgl_table(source).lookup(wi, wo), read_rgl_table(out).lookup(wi, wo)
+    peak = before.max(axis=1)
+    bright = peak > 0.2 * peak.max()
+    assert np.median(np.abs(after - before).max(axis=1)[bright] / peak[bright]) < 0.01
+    # a spectral table stays spectral, or becomes RGB with --to-rgb
+    spectral = synth_rgl.write_ggx(
+        tmp_path / "s.bsdf", alpha_x=0.3, wavelengths=np.linspace(400, 700, 4), reflectance=np.linspace(0.2, 0.9, 4)
+    )
+    assert main(["convert", str(spectral), str(tmp_path / "s2.bsdf"), "--to", "rgl"]) == 0
+    assert read_rgl_table(tmp_path / "s2.bsdf").spectral
+    assert main(["convert", str(spectral), str(tmp_path / "s3.bsdf"), "--to", "rgl", "--to-rgb"]) == 0
+    assert not read_rgl_table(tmp_path / "s3.bsdf").spectral
+    # measurements at scattered directions give no table: a clear error, exit 2
+    capsys.readouterr()
+    csv = tmp_path / "m.csv"
+    csv.write_text("theta_i,phi_i,theta_o,phi_o,value\n30,0,30,180,1\n")
+    assert main(["convert", str(csv), str(tmp_path / "m.bsdf"), "--to", "rgl"]) == 2
+    assert "not from measurements at scattered directions" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="written from a material known at every direction"):
+        brdffit.write_measurements(read_measurements(csv), tmp_path / "m2.bsdf", "rgl")
+    assert main(["convert", str(source), str(source), "--to", "rgl", "--force"]) == 2
+    assert "refusing to overwrite the input" in capsys.readouterr().err
