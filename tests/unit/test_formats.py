@@ -8,6 +8,8 @@ by round trips through each writer, and every bad file gives a
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -228,12 +230,39 @@ def test_utia_layout_by_a_model_written_and_fitted_back(tmp_path):
     assert result.values["kd_b"] == pytest.approx(0.3, rel=0.02)
 
 
+def test_brdffit_fit_reads_a_file_of_each_exchange_format(tmp_path, capsys):
+    """ASTM, ALTA and Zemax files of one Beckmann material (σ = 0.15) on a Zemax grid: `brdffit fit` of each
+    finds σ (the same samples in every file, so one compiled fit serves all three)."""
+    radial, azimuth = np.arange(0.0, 61.0, 3.0), np.arange(0.0, 181.0, 30.0)
+    incidence = np.array([20.0, 45.0])
+    rot, inc, azi, rad = (a.ravel() for a in np.meshgrid([0.0], incidence, azimuth, radial, indexing="ij"))
+    from brdffit.io._text import degrees_from_vectors
+    from brdffit.io.zemax import grid_directions
+
+    wo = grid_directions(rot, inc, azi, rad)
+    keep = (wo[:, 2] > 1e-6) & ((rad > 0) | (azi == 0))
+    theta_o, phi_o = degrees_from_vectors(wo[keep])
+    angles = (inc[keep], rot[keep], theta_o, phi_o)
+    truth = {"sigma": 0.15, "kd": 0.2, "ks": 0.8}
+    values = brdffit.evaluate("beckmann", truth, *angles)
+    zemax = write_measurements(Measurements(*angles, values), tmp_path / "tile.bsdf")
+    for path in (zemax, tmp_path / "tile.astm", tmp_path / "tile.alta"):
+        if path != zemax:
+            assert main(["convert", str(zemax), str(path)]) == 0
+        json_path = path.with_suffix(path.suffix + ".json")
+        assert main(["fit", str(path), "--model", "beckmann", "--json", str(json_path), "--quiet"]) == 0
+        fitted = json.loads(json_path.read_text())["params"]["sigma"]["value"]
+        assert fitted == pytest.approx(0.15, rel=1e-4), path.name
+    capsys.readouterr()
+
+
 def test_recognising_formats(tmp_path):
     (tmp_path / "plain.csv").write_text("theta_i,phi_i,theta_o,phi_o,value\n10,0,10,180,1\n")
     (tmp_path / "lumos.csv").write_text("# zenith azimuth ...\n10 0 -10 0 0.5\n")
     (tmp_path / "text.bsdf").write_text(ZEMAX)
     (tmp_path / "tensor.bsdf").write_bytes(b"tensor_file\x00\x01\x00" + bytes(8))
     (tmp_path / "noext").write_text("#DIM 4 1\n#PARAM_IN SPHERICAL_TL_PL_TV_PV\n0 0 0 0 1\n")
+    (tmp_path / "mislabelled.bsdf").write_bytes(CORNELL.encode())  # an ASTM file named as a Zemax one
     found = {p.name: detect(p).name for p in tmp_path.iterdir()}
     assert found == {
         "plain.csv": "csv",
@@ -241,7 +270,9 @@ def test_recognising_formats(tmp_path):
         "text.bsdf": "zemax",
         "tensor.bsdf": "rgl",
         "noext": "alta",
+        "mislabelled.bsdf": "astm",
     }
+    assert read_measurements(tmp_path / "mislabelled.bsdf").metadata["astm_sample_name"] == "Krylon Blue"
     assert set(FORMATS) >= {"csv", "lumos", "merl", "astm", "alta", "zemax", "utia", "rgl"}
     with pytest.raises(ValueError, match="not an extension brdffit writes"):
         detect(tmp_path / "out.xyz", for_writing=True)
