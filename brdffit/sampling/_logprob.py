@@ -29,6 +29,7 @@ class Target:
     nuisance: bool  # ln_sigma is sampled
     nu: float
     logarithmic: bool
+    ordered: tuple[tuple[int, int, float], ...] = ()  # (a, b, sign): sign·(θ[a] − θ[b]) < 0 (``_labels``)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -47,6 +48,8 @@ def _log_probability(theta, args, target: Target):
     log_prior = 0.0
     for index, (_, prior, lower, upper) in enumerate(target.priors):
         log_prior = log_prior + prior.log_density(theta[index], lower, upper)
+    for a, b, sign in target.ordered:  # same-family lobes labelled smooth to rough: no label switching
+        log_prior = log_prior + jnp.where(sign * (theta[a] - theta[b]) < 0.0, 0.0, -jnp.inf)
     if layout.weights_free:  # a flat Dirichlet prior: every weight in [0, 1]
         weights = jnp.stack([params[f"w_{k}"] for k in range(layout.n_lobes)])
         log_prior = log_prior + jnp.where(jnp.all((weights >= 0) & (weights <= 1)), 0.0, -jnp.inf)

@@ -16,7 +16,9 @@ Likelihoods (``likelihood=``):
   log L = −(ν+1)/2 Σ ln(1 + r²/ν) (− N ln s with the nuisance scale).
 
 Walkers start in a small ball around the Levenberg–Marquardt optimum (fitting
-first when no fit is given), every walker inside the prior support.
+first when no fit is given), every walker inside the prior support.  The
+lobes of one family in a mixture are labelled from smooth to rough, by an
+ordering constraint in the prior (``_labels``), so that labels cannot switch.
 Convergence needs a chain of at least 50 integrated autocorrelation times
 after burn-in and a split R̂ ≤ 1.01 for every parameter; otherwise the result
 says "not converged" and how many steps it would need.
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import jax
@@ -38,7 +41,7 @@ from ..fitting import FitResult
 from ..fitting import fit as run_fit
 from ..fitting._layout import Layout
 from ..fitting._residuals import sample_mask
-from . import _logprob  # read at call time, so the threshold and the builder can be replaced in tests
+from . import _labels, _logprob  # _logprob read at call time, so the threshold and the builder can be replaced in tests
 from ._diagnostics import TAU_FACTOR, TAU_MARGIN, chain_diagnostics
 from ._logprob import LIKELIHOODS, Target, in_halves, likelihood_arguments
 from ._priors import Prior, default_prior, parse_prior
@@ -176,6 +179,7 @@ def posterior(
         )
     elif fit.model != model:
         raise ValueError(f"the fit is of {fit.model.name}, not {model.name}")
+    fit = _labels.relabelled_fit(fit, fixed)  # a mixture's same-family lobes, smooth to rough
     weights_free = model.is_mixture and not any(f"w_{k}" in fixed for k in range(len(model.lobes)))
     free = tuple((name, "identity", *prior.support(*bounds[name])) for name, prior in chosen.items())
     layout = Layout(model, free, tuple(sorted(fixed.items())), weights_free, loss == "log", natural=True)
@@ -187,6 +191,7 @@ def posterior(
         float(nu),
         loss == "log",
     )
+    target = replace(target, ordered=_labels.ordered_pairs(model, target.names))
     mask = sample_mask(measurements, theta_max, retro_hole)
     data, args = likelihood_arguments(measurements, likelihood, nuisance, mask)
     names = target.names
@@ -262,6 +267,9 @@ def posterior(
         prior_text["ln_sigma"] = "uniform(-20, 5)"
     if weights_free:
         prior_text["weights"] = "flat Dirichlet"
+    order = _labels.describe(model, names)
+    if order:
+        prior_text["order"] = f"{order} (same-family lobes labelled smooth to rough)"
     return Posterior(
         model,
         names,
