@@ -105,11 +105,29 @@ _DESIGN_CONFIG_KEYS = {
 }
 
 
+_TABLE_KEYS = ("params", "options", "noise", "fix", "init", "priors")  # [command.key] tables of NAME = value
+_CONFIG_FLAGS = {"rgb"}  # config keys of on/off flags: true or false
+
+
+def _config_value(path, command: str, key: str, value):
+    """A config value as the flag would take it: text that argparse converts with the option's own type
+    (as if it were typed), so that a value of the wrong type is the same one-line error as on the command line."""
+    if key in _CONFIG_FLAGS:
+        if not isinstance(value, bool):
+            raise ValueError(f"{path}: {key} in [{command}] must be true or false, not {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+        raise ValueError(f"{path}: {key} in [{command}] must be a number or text, not {value!r}")
+    return str(value)
+
+
 def _config_defaults(path, command: str) -> dict:
     """argparse defaults for ``command`` from a TOML file's ``[command]`` table (flags override)."""
     from ..io.toml import load_toml
 
     config = load_toml(path, "config")
+    if command in config and not isinstance(config[command], dict):
+        raise ValueError(f"{path}: {command} must be a table ([{command}])")
     other = [name for name in _CONFIG_KEYS if name != command and name in config]
     if other and command not in config:
         raise ValueError(f"{path}: this is a [{other[0]}] config; brdffit {command} needs a [{command}] table")
@@ -119,7 +137,7 @@ def _config_defaults(path, command: str) -> dict:
     for key, value in config.items():
         if key not in keys:
             raise ValueError(f"{path}: unknown key {key!r} in [{command}]; known keys: {', '.join(keys)}")
-        if key in ("design", "params", "options", "noise", "fix", "init", "priors") and not isinstance(value, dict):
+        if key in ("design", *_TABLE_KEYS) and not isinstance(value, dict):
             raise ValueError(f"{path}: {key} must be a table ([{command}.{key}])")
         if key == "design":
             for design_key, design_value in value.items():
@@ -127,17 +145,25 @@ def _config_defaults(path, command: str) -> dict:
                     raise ValueError(
                         f"{path}: unknown key design.{design_key}; known keys: {', '.join(_DESIGN_CONFIG_KEYS)}"
                     )
-                defaults[_DESIGN_CONFIG_KEYS[design_key]] = design_value
+                if isinstance(design_value, list):  # theta_i = [10, 30]: the flag's "10,30"
+                    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in design_value):
+                        raise ValueError(f"{path}: design.{design_key} must be a list of numbers, not {design_value!r}")
+                    design_value = ",".join(str(v) for v in design_value)
+                defaults[_DESIGN_CONFIG_KEYS[design_key]] = _config_value(
+                    path, command, f"design.{design_key}", design_value
+                )
         elif key == "bounds":
             if not isinstance(value, dict) or any(not isinstance(v, list) or len(v) != 2 for v in value.values()):
                 raise ValueError(f"{path}: bounds must be a table of [lower, upper] pairs, e.g. sigma = [0.05, 0.5]")
             defaults["bound"] = [f"{k}={lo},{hi}" for k, (lo, hi) in value.items()]
-        elif isinstance(value, dict):
+        elif key in _TABLE_KEYS:
             defaults[keys[key]] = [f"{k}={v}" for k, v in value.items()]
         elif key == "model" and isinstance(value, list):
+            if not value or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{path}: model in [{command}] must be a name or a list of names, not {value!r}")
             defaults["model"] = ",".join(value)
         else:
-            defaults[keys[key]] = value
+            defaults[keys[key]] = _config_value(path, command, key, value)
     return defaults
 
 

@@ -15,3 +15,9 @@ def load_toml(path, kind: str = "config") -> dict:
         raise ValueError(f"{path}: no such {kind} file") from None
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: invalid TOML: {error}") from None
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a folder, not a {kind} file") from None
+    except OSError as error:
+        raise ValueError(f"{path}: cannot read: {error.strerror or error}") from None

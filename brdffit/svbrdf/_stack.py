@@ -67,6 +67,19 @@ class Stack:
     noise: dict[str, float]
 
 
+def _number(value: Any, where: str) -> float:
+    """A finite TOML number (not a boolean), or a ``ValueError`` saying where."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, not {value!r}")
+    return float(value)
+
+
+def _table(value: Any, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise ValueError(f"{where} must be a table, not {value!r}")
+    return value
+
+
 def _emitter(table: Any, where: str, strength_keys: tuple[str, str]) -> Emitter:
     if not isinstance(table, dict):
         raise ValueError(f"{where} must be a table with direction = [x, y, z] or position = [x, y, z]")
@@ -77,11 +90,13 @@ def _emitter(table: Any, where: str, strength_keys: tuple[str, str]) -> Emitter:
         raise ValueError(f"{where}: give exactly one of direction = [x, y, z] (directional) or position = [x, y, z]")
     key = "direction" if "direction" in table else "position"
     vector = table[key]
-    if not (isinstance(vector, list) and len(vector) == 3 and all(isinstance(v, (int, float)) for v in vector)):
+    if not (isinstance(vector, list) and len(vector) == 3):
         raise ValueError(f"{where}: {key} must be three numbers, not {vector!r}")
-    if key == "direction" and not math.isfinite(float(np.linalg.norm(vector))) or np.linalg.norm(vector) == 0:
+    vector = [_number(v, f"{where}: {key}") for v in vector]
+    if key == "direction" and np.linalg.norm(vector) == 0:
         raise ValueError(f"{where}: {key} must not be zero")
-    strength = float(table.get(strength_keys[0] if key == "direction" else strength_keys[1], 1.0))
+    strength_key = strength_keys[0] if key == "direction" else strength_keys[1]
+    strength = _number(table.get(strength_key, 1.0), f"{where}: {strength_key}")
     if not strength > 0:
         raise ValueError(f"{where}: the light's strength must be > 0")
     vector = tuple(float(v) for v in vector)
@@ -103,7 +118,8 @@ def load_stack(path) -> Stack:
         raise ValueError(
             f"{path}: unknown table(s) {', '.join(sorted(unknown))}; expected sample, camera, image, noise"
         )
-    width = float(config.get("sample", {}).get("width", 1.0))
+    sample = _table(config.get("sample", {}), f"{path}: [sample]")
+    width = _number(sample.get("width", 1.0), f"{path}: [sample] width")
     if not width > 0:
         raise ValueError(f"{path}: [sample] width must be > 0")
     if "camera" not in config:
@@ -115,11 +131,15 @@ def load_stack(path) -> Stack:
     files, lights = [], []
     for k, entry in enumerate(images):
         where = f"{path}: image {k + 1}"
-        if "file" not in entry or "light" not in entry:
+        if not isinstance(entry, dict) or "file" not in entry or "light" not in entry:
             raise ValueError(f'{where}: needs file = "..." and light = {{...}}')
+        if not isinstance(entry["file"], str) or not entry["file"]:
+            raise ValueError(f"{where}: file must be a file name, not {entry['file']!r}")
         files.append((path.parent / entry["file"]).resolve())
         lights.append(_emitter(entry["light"], f"{where} light", ("irradiance", "intensity")))
-    noise = {k: float(v) for k, v in config.get("noise", {}).items()}
+    noise = {
+        k: _number(v, f"{path}: [noise] {k}") for k, v in _table(config.get("noise", {}), f"{path}: [noise]").items()
+    }
     bad = set(noise) - {"relative", "floor"}
     if bad:
         raise ValueError(f"{path}: [noise] knows relative and floor, not {', '.join(sorted(bad))}")
