@@ -29,9 +29,11 @@ every process first; each chunk is then sharded over the global mesh with a
 Modules: ``_problems.py`` (padded problems), ``_starts.py`` (grid starts),
 ``_solve.py`` (chunks, blocks, straggler passes), ``_sharding.py`` (devices),
 ``_fit.py`` (``fit_batch``, statuses and standard errors), ``_result.py``
-(``BatchResult``, ``BatchStatus``).
+(``BatchResult``, ``BatchStatus``), ``_blocks.py`` (``fit_in_blocks``: a batch
+in blocks saved as they finish, resumable).
 """
 
+from ._blocks import DEFAULT_BLOCK_PROBLEMS, fit_in_blocks
 from ._fit import fit_batch
 from ._problems import Problems, problems_from_arrays, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, STATUS, BatchResult, BatchStatus
@@ -39,6 +41,8 @@ from ._solve import BATCH_ATOL, BATCH_RTOL, DEFAULT_BLOCK, DEFAULT_CHUNK
 
 __all__ = [
     "fit_batch",
+    "fit_in_blocks",
+    "DEFAULT_BLOCK_PROBLEMS",
     "Problems",
     "problems_from_arrays",
     "problems_from_measurements",

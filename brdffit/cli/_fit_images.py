@@ -38,6 +38,19 @@ def add_parser(commands, config_defaults=None) -> None:
         "--chunk", type=int, default=DEFAULT_CHUNK, help=f"texels per vmapped chunk (default {DEFAULT_CHUNK})"
     )
     images.add_argument("--out", required=True, help="maps folder to write (never replaced without --force)")
+    images.add_argument(
+        "--checkpoint",
+        metavar="DIR",
+        help="save each finished block of texels in DIR (a new folder), so that a killed run can be resumed",
+    )
+    images.add_argument("--resume", action="store_true", help="continue the run saved in --checkpoint DIR")
+    images.add_argument(
+        "--block",
+        type=int,
+        default=None,
+        metavar="TEXELS",
+        help="texels per saved block with --checkpoint (default 65536)",
+    )
     images.add_argument("--force", action="store_true", help="replace an existing maps folder")
     images.add_argument("--quiet", action="store_true", help="no progress bar")
     images.set_defaults(run=run)
@@ -46,7 +59,7 @@ def add_parser(commands, config_defaults=None) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..batch import NO_DATA, NOT_CONVERGED, fit_batch
+    from ..batch import DEFAULT_BLOCK_PROBLEMS, NO_DATA, NOT_CONVERGED, fit_batch, fit_in_blocks
     from ..svbrdf import load_stack, read_stack, stack_problems, write_maps
 
     out = Path(args.out)
@@ -65,14 +78,34 @@ def run(args) -> int:
             f"{args.model} to {width * height:,} texels (loss {problems.loss})",
             file=sys.stderr,
         )
-    result = fit_batch(
-        problems,
-        args.model,
+    settings = dict(
         fix=key_values(args.fix, "--fix"),
         chunk_size=args.chunk,
-        progress=not args.quiet,
         options={k: option_value(v) for k, v in options.items()},
     )
+    if args.resume and not args.checkpoint:
+        raise ValueError("--resume needs --checkpoint DIR (the folder of the run to continue)")
+    if args.block is not None and not args.checkpoint:
+        raise ValueError("--block sets the blocks that --checkpoint saves: give --checkpoint DIR too")
+    if args.checkpoint:
+        fingerprint = dict(model=args.model, loss=problems.loss, **settings, width=width, height=height)
+        result = fit_in_blocks(
+            problems,
+            lambda block: fit_batch(block, args.model, progress=False, **settings),
+            block_problems=args.block or DEFAULT_BLOCK_PROBLEMS,
+            checkpoint=args.checkpoint,
+            resume=args.resume,
+            fingerprint=fingerprint,
+            report=None if args.quiet else lambda line: print(line, file=sys.stderr, flush=True),
+        )
+        if result.statistics["resumed_blocks"] and not args.quiet:
+            print(
+                f"resumed: {result.statistics['resumed_blocks']} of {result.statistics['blocks']} blocks "
+                f"from {args.checkpoint}",
+                file=sys.stderr,
+            )
+    else:
+        result = fit_batch(problems, args.model, progress=not args.quiet, **settings)
     write_maps(out, result, height, width, source=str(stack.path), overwrite=args.force)
     print(result.summary())
     print(f"wrote {out}/params.exr, {out}/maps.json and {out}/previews/")
