@@ -14,8 +14,12 @@
   includes a hash of brdffit's own source files, jax's version and the
   64-bit flag, so an edited model or solver never meets a stale module.
 
-Neither cache is capped in size.  Times with and without them are on the
-performance page.
+Together they hold at most ``$BRDFFIT_CACHE_MAX`` (default 2 GiB; ``500M``,
+``4G`` or a number of bytes; ``unlimited``): four fifths for JAX's cache,
+which evicts its least recently used programs itself
+(``jax_compilation_cache_max_size``, with file locks that several processes
+share), one fifth for the stored solvers, evicted here by last use.  Times
+with and without the caches are on the performance page.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ from functools import lru_cache
 from pathlib import Path
 
 _FOLDER: Path | None = None
+_FOLDER_MAX: int | None = None  # bytes the stored solvers may take (None: no limit)
+DEFAULT_CACHE_MAX = 2 * 1024**3
+_UNITS = {"": 1, "K": 1024, "M": 1024**2, "G": 1024**3, "T": 1024**4}
 
 
 def cache_directory() -> Path | None:
@@ -35,14 +42,66 @@ def cache_directory() -> Path | None:
     return None if directory == "off" else Path(directory)
 
 
+def cache_limit() -> int | None:
+    """``$BRDFFIT_CACHE_MAX`` in bytes (default ``DEFAULT_CACHE_MAX``; ``None`` for ``unlimited``)."""
+    text = os.environ.get("BRDFFIT_CACHE_MAX", "").strip().upper().removesuffix("B").removesuffix("I")
+    if not text:
+        return DEFAULT_CACHE_MAX
+    if text in ("UNLIMITED", "NONE", "-1"):
+        return None
+    unit = text[-1] if text[-1] in "KMGT" else ""
+    number = text[:-1] if unit else text
+    try:
+        size = float(number) * _UNITS[unit]
+    except ValueError:
+        size = -1.0
+    if not size > 0:
+        raise ValueError(
+            f"BRDFFIT_CACHE_MAX={os.environ['BRDFFIT_CACHE_MAX']!r}: expected a size such as 500M, 4G or unlimited"
+        )
+    return int(size)
+
+
 def use_compilation_cache(directory) -> None:
-    """JAX's persistent compilation cache in ``directory`` and the exported solvers in ``directory/exports``."""
+    """JAX's persistent compilation cache in ``directory`` and the exported solvers in ``directory/exports``,
+    within ``cache_limit()`` together."""
     import jax
 
+    global _FOLDER_MAX
+    limit = cache_limit()
     jax.config.update("jax_compilation_cache_dir", str(directory))
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+    jax.config.update("jax_compilation_cache_max_size", -1 if limit is None else limit * 4 // 5)
+    if limit is not None:
+        _adopt_entries(Path(directory))
     enable(Path(directory) / "exports")
+    _FOLDER_MAX = None if limit is None else limit // 5
+
+
+def _adopt_entries(directory: Path) -> None:
+    """Give every program in ``directory`` the last-use file (``KEY-atime``) that JAX's eviction reads.
+
+    JAX's eviction reads a ``-atime`` file for every entry, and only a process that evicts writes
+    them: an entry written by one that does not (a script that pointed JAX at this folder with no
+    size limit) would make the next eviction fail.  Adopted entries count as used when written.
+    Done under JAX's own lock file, as its eviction is.
+    """
+    try:
+        import filelock
+
+        entries = [
+            p for p in directory.glob("*-cache") if not p.with_name(p.name[: -len("-cache")] + "-atime").exists()
+        ]
+        if not entries:
+            return
+        with filelock.FileLock(directory / ".lockfile", timeout=10):
+            for entry in entries:
+                atime = entry.with_name(entry.name[: -len("-cache")] + "-atime")
+                if entry.exists() and not atime.exists():
+                    atime.write_bytes(entry.stat().st_mtime_ns.to_bytes(8, "little"))
+    except Exception:  # noqa: BLE001 — an unreadable folder or a busy lock: JAX's own handling applies
+        return
 
 
 def enable_compilation_cache() -> None:
@@ -104,13 +163,40 @@ def call(function: Callable, key: str, *args):
 
         if path.exists():
             exported = export.deserialize(bytearray(path.read_bytes()))
+            os.utime(path)  # its last use, for the eviction below
         else:
             exported = export.export(jax.jit(function))(*args)
             _FOLDER.mkdir(parents=True, exist_ok=True)
             staging = path.with_name(f".{path.name}.{os.getpid()}")
             staging.write_bytes(exported.serialize())
             staging.replace(path)
+            _evict(_FOLDER, _FOLDER_MAX, keep=path)
         # compiled with brdffit's compiler options, as the traced function would be (brdffit/_xla.py)
         return jax.jit(exported.call, compiler_options=cpu_compiler_options())(*args)
     except Exception:  # an unexportable function or an unwritable folder: trace as usual
         return function(*args)
+
+
+def _evict(folder: Path, limit: int | None, keep: Path) -> None:
+    """Delete the least recently used stored solvers until ``folder`` holds at most ``limit`` bytes.
+
+    Another process may delete the same file first, or be reading one: both are harmless (a reader
+    holds its bytes, and a missing file is traced again).
+    """
+    if limit is None:
+        return
+    entries = []
+    for entry in folder.glob("*.jaxexport"):
+        try:
+            stat = entry.stat()
+        except OSError:
+            continue
+        entries.append((stat.st_mtime_ns, stat.st_size, entry))
+    total = sum(size for _, size, _ in entries)
+    for _, size, entry in sorted(entries):
+        if total <= limit:
+            break
+        if entry == keep:
+            continue
+        entry.unlink(missing_ok=True)
+        total -= size

@@ -33,6 +33,9 @@ if os.environ["BRDFFIT_CACHE_DIR"] != "off":
     os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.environ["BRDFFIT_CACHE_DIR"])
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.1")
+    # the CLI processes evict within BRDFFIT_CACHE_MAX (brdffit/_caches.py), and JAX's eviction needs
+    # every process that writes the folder to evict too: these do, with the CLI's default limit
+    os.environ.setdefault("JAX_COMPILATION_CACHE_MAX_SIZE", str(2 * 1024**3 * 4 // 5))
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
@@ -40,6 +43,7 @@ if os.environ["BRDFFIT_CACHE_DIR"] != "off":
     jax.config.update("jax_compilation_cache_dir", os.environ["BRDFFIT_CACHE_DIR"])
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+    jax.config.update("jax_compilation_cache_max_size", int(os.environ["JAX_COMPILATION_CACHE_MAX_SIZE"]))
 
 
 def pytest_unconfigure(config):

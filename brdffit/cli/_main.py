@@ -190,7 +190,10 @@ def main(argv=None) -> int:
     if args.command == "posterior" and not args.model:
         return fail("brdffit posterior: give --model NAME (or model in the --config file)")
     if args.command in ("fit", "demo", "synth", "posterior", "fit-images", "synth-images", "render"):
-        enable_compilation_cache()
+        try:
+            enable_compilation_cache()
+        except ValueError as error:  # a BRDFFIT_CACHE_MAX that is not a size
+            return fail(str(error))
     configure_cpu_devices()
     try:
         return args.run(args)
