@@ -71,6 +71,9 @@ def run(args) -> int:
         best = fit(measurements, requested[0] if requested else "", throw=False, **kwargs)
         print(best.report())
         results, payload = [best], best.to_dict()
+    validity = _validity(best)
+    if validity is not None:
+        payload["validity"] = validity
     if args.json:
         write_json(payload, args.json, overwrite=args.force)
         print(f"wrote {args.json}")
@@ -86,3 +89,18 @@ def run(args) -> int:
             and 3
         )
     return 0
+
+
+def _validity(best):
+    """The best fit's physical validity, printed (with a warning for what is not physical); ``None`` if it failed."""
+    import math
+
+    from ..report.validity import physical_validity, validity_text, validity_warnings
+
+    if not all(math.isfinite(v) for v in best.values.values()):
+        return None
+    validity = dict(physical_validity(best.model, best.values), model=best.model.name)
+    print(validity_text(validity))
+    for note in validity_warnings(validity):
+        print(f"warning: {best.model.name}: {note}", file=sys.stderr)
+    return validity

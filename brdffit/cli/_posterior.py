@@ -110,7 +110,18 @@ def run(args) -> int:
         resume=args.resume,
         overwrite=args.force,
     )
+    from dataclasses import replace
+
+    from ..report.validity import posterior_validity
+
+    validity = posterior_validity(post)
+    post = replace(post, diagnostics={**post.diagnostics, "validity": validity})
     print(post.report())
+    print(
+        f"P(max directional albedo > 1) = {validity['p_albedo_above_one']:.3f} ± {validity['p_stderr']:.3f} "
+        f"over {validity['draws']} draws (max albedo: median {validity['max_albedo_median']:.3f}, "
+        f"95 % below {validity['max_albedo_q95']:.3f})"
+    )
     if args.report:
         write_posterior_report(post, measurements, args.report, force=args.force)
         print(

@@ -69,6 +69,9 @@ def test_fit_prints_the_report_and_writes_json_of_the_documented_shape(data_file
         assert key in result["statistics"], key
     assert result["statistics"]["converged"] is True
     assert isinstance(result["correlations"], dict)
+    # the physical validity of the fit, in the report and the JSON
+    assert "[[Physical validity]]" in out and "reciprocity        = exact" in out
+    assert result["validity"]["model"] == "ggx" and 0 < result["validity"]["albedo"]["max"] < 1
     assert abs(result["params"]["alpha"]["value"] - 0.2) < 4 * result["params"]["alpha"]["stderr"]
     assert (tmp_path / "f.png").stat().st_size > 10_000
 
