@@ -53,8 +53,11 @@ def test_concurrent_processes_then_a_cache_over_its_limit(tmp_path):
         command = [sys.executable, "-m", "brdffit", "fit", str(data), "--model", model, "--json", str(out), "--quiet"]
         return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
-    # four processes at once on an empty cache: every one succeeds, none warns, all agree
+    # four processes at once on an empty cache: every one succeeds, none warns, all agree; beside them,
+    # in a folder of its own, the ggx run whose programs the capped folder must hold below
+    alone = tmp_path / "ggx_alone"
     running = [fit("beckmann", tmp_path / f"fit{k}.json") for k in range(4)]
+    running.append(fit("ggx", tmp_path / "ggx_alone.json", {**environment, "BRDFFIT_CACHE_DIR": str(alone)}))
     for process in running:
         out, err = process.communicate(timeout=600)
         assert process.returncode == 0 and err == "", err
@@ -64,12 +67,15 @@ def test_concurrent_processes_then_a_cache_over_its_limit(tmp_path):
     assert programs > 0
 
     # an entry that a process without a limit wrote (no -atime file): adopted, not a failed eviction
-    orphan = next(cache.glob("*-cache"))
+    orphan = min(cache.glob("*-cache"), key=lambda p: p.stat().st_size)
     (cache / "written-without-a-limit-cache").write_bytes(orphan.read_bytes())
     programs = _size(cache, "*-cache")
 
-    # a limit below what is there: another model's programs push the oldest out
-    limit = programs
+    # a limit that holds one ggx run's programs (JAX's four fifths of it: 10 % more than they take)
+    # but not those and everything already there: another model's programs push the oldest out
+    ggx_programs = _size(alone, "*-cache")
+    limit = int(ggx_programs * 1.1 / 0.8) + 1
+    assert programs + ggx_programs > limit * 4 // 5  # so eviction must happen
     capped = {**environment, "BRDFFIT_CACHE_MAX": str(limit)}
     process = fit("ggx", tmp_path / "ggx.json", capped)
     _, err = process.communicate(timeout=600)
