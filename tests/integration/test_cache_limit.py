@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -77,6 +78,7 @@ def test_concurrent_processes_then_a_cache_over_its_limit(tmp_path):
     limit = int(ggx_programs * 1.1 / 0.8) + 1
     assert programs + ggx_programs > limit * 4 // 5  # so eviction must happen
     capped = {**environment, "BRDFFIT_CACHE_MAX": str(limit)}
+    started = time.time_ns()
     process = fit("ggx", tmp_path / "ggx.json", capped)
     _, err = process.communicate(timeout=600)
     assert process.returncode == 0 and err == "", err
@@ -88,11 +90,16 @@ def test_concurrent_processes_then_a_cache_over_its_limit(tmp_path):
     exports = sorted((cache / "exports").glob("*.jaxexport"), key=lambda p: p.stat().st_mtime_ns)
     assert _size(cache / "exports", "*.jaxexport") <= max(limit // 5, exports[-1].stat().st_size)
 
-    # what was kept is loaded, not compiled again: the same run adds no program
-    kept = sorted(p.name for p in cache.glob("*-cache"))
+    # what was kept is loaded, not compiled again: every kept program is still there, unwritten. (A
+    # program may be added: JAX stores only those that took 0.2 s to compile, and under load more do.)
+    kept = {p.name: p.stat().st_mtime_ns for p in cache.glob("*-cache")}
     process = fit("ggx", tmp_path / "ggx_again.json", capped)
     _, err = process.communicate(timeout=600)
     assert process.returncode == 0 and err == "", err
-    assert sorted(p.name for p in cache.glob("*-cache")) == kept
+    after = {p.name: p.stat().st_mtime_ns for p in cache.glob("*-cache")}
+    assert all(after.get(name, stamp) == stamp for name, stamp in kept.items())  # none written again
+    # the capped ggx run's own programs (JAX's keys include its settings, so not the names in `alone`)
+    ggx_kept = {name for name, stamp in kept.items() if stamp >= started}
+    assert ggx_kept and ggx_kept <= set(after)  # the most recently used: all still there
     first, again = (json.loads((tmp_path / n).read_text())["params"] for n in ("ggx.json", "ggx_again.json"))
     assert first["alpha"]["value"] == pytest.approx(again["alpha"]["value"], rel=1e-12)
