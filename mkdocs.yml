@@ -76,6 +76,8 @@ nav:
   - Models: models.md
   - Fitting: fitting.md
   - Posterior: posterior.md
+  - Model evidence: evidence.md
+  - A posterior in a renderer: renderers.md
   - Batches and image stacks: batches.md
   - Real materials:
       - real_materials.md

@@ -64,7 +64,7 @@ _LOCATIONS = {
         ("MeasurementFileError", "read_csv", "read_instrument", "read_measurements", "write_csv", "write_measurements"),
         ".io",
     ),
-    **dict.fromkeys(("Posterior", "Prior", "posterior"), ".sampling"),
+    **dict.fromkeys(("Evidence", "Posterior", "Prior", "compare_posteriors", "posterior"), ".sampling"),
 }
 
 
@@ -101,7 +101,7 @@ if TYPE_CHECKING:  # the same names for type checkers and the API pages (static 
         write_measurements,
     )
     from .models import seed
-    from .sampling import Posterior, Prior, posterior
+    from .sampling import Evidence, Posterior, Prior, compare_posteriors, posterior
 
 
 def __getattr__(name: str):
@@ -158,6 +158,8 @@ __all__ = [
     "Posterior",
     "posterior",
     "Prior",
+    "Evidence",
+    "compare_posteriors",
     "BatchResult",
     "BatchStatus",
     "Problems",

@@ -29,7 +29,9 @@ def add_parser(commands, config_defaults=None) -> None:
         "See docs/export.md.",
     )
     export.add_argument(
-        "input", help="fit JSON (brdffit fit --json), or an SVBRDF maps folder (maps.json + params.exr; --to gltf only)"
+        "input",
+        help="fit JSON (brdffit fit --json), a posterior report folder (brdffit posterior --report: the median, "
+        "with intervals of the renderer's values), or an SVBRDF maps folder (maps.json + params.exr; --to gltf only)",
     )
     export.add_argument("--to", required=True, choices=TARGETS, help="renderer: mitsuba, gltf or materialx")
     export.add_argument(
@@ -62,6 +64,19 @@ def add_parser(commands, config_defaults=None) -> None:
         action="store_true",
         help="mitsuba: evaluate the exported BSDF with Mitsuba 3 itself and report its error too",
     )
+    export.add_argument(
+        "--draws",
+        type=int,
+        default=0,
+        help="posterior folder: also write this many posterior draws as variants (OUT_draw01.xml …)",
+    )
+    export.add_argument(
+        "--interval-draws",
+        type=int,
+        default=200,
+        help="posterior folder: draws behind the intervals in the metadata (default 200)",
+    )
+    export.add_argument("--seed", type=int, default=0, help="posterior folder: which draws (default 0)")
     export.add_argument("--name", help="material name in the file (default: the input's name)")
     export.add_argument("--force", action="store_true", help="replace existing output files")
     export.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -75,6 +90,10 @@ def _say(args, text: str) -> None:
 
 def run(args) -> int:
     source = Path(args.input)
+    if source.is_dir() and not (source / "maps.json").exists():
+        return _run_posterior(args, source)
+    if args.draws:
+        raise ValueError("--draws applies to a posterior report folder (brdffit posterior --report DIR)")
     if source.is_dir():
         return _run_maps(args, source)
     from ..export import check_output, plan, write
@@ -130,4 +149,49 @@ def _run_maps(args, folder: Path) -> int:
     summary = export_maps(maps, out, overwrite=args.force, name=args.name)
     if not args.quiet:
         print(summary_text(summary, out))
+    return 0
+
+
+def _run_posterior(args, folder: Path) -> int:
+    """A posterior report folder: the median material with the renderer values' intervals, and draws."""
+    from ..export.posterior import export_posterior, variant_paths
+
+    if args.verify or args.model:
+        raise ValueError("--verify and --model do not apply to a posterior folder")
+    if args.to != "gltf" and args.collapse:
+        raise ValueError("--collapse applies to --to gltf only")
+    if not 0 <= args.draws <= 1000:
+        raise ValueError(f"--draws {args.draws}: give 0 to 1000 draws")
+    if not 1 <= args.interval_draws <= 100_000:
+        raise ValueError(f"--interval-draws {args.interval_draws}: give at least one draw")
+    enable_compilation_cache()
+    options = {
+        "mitsuba": {"distribution": args.distribution},
+        "gltf": {"extensions": args.extensions, "collapse": args.collapse},
+    }.get(args.to, {})
+    say = None if args.quiet else print
+    median, variants = export_posterior(
+        folder,
+        args.to,
+        args.out,
+        draws=args.draws,
+        interval_draws=args.interval_draws,
+        seed=args.seed,
+        name=args.name,
+        overwrite=args.force,
+        progress=say,
+        **options,
+    )
+    if not args.quiet:
+        print(median.summary())
+        posterior = median.extra["posterior"]
+        print(f"  posterior intervals of the renderer's values ({posterior['method']}):")
+        for key, q in posterior["intervals"].items():
+            print(
+                f"    {key:<28}{q['exported']:>12.5g}   68 %: [{q['q16']:.5g}, {q['q84']:.5g}]"
+                f"   95 %: [{q['q2.5']:.5g}, {q['q97.5']:.5g}]"
+            )
+        print(f"wrote {args.out}")
+        for path in variant_paths(args.out, len(variants)):
+            print(f"wrote {path}")
     return 0

@@ -33,7 +33,13 @@ def add_parser(commands, config_defaults=None) -> None:
     )
     post.add_argument("file", help="measurement file: brdffit CSV or any format of --format")
     post.add_argument("--config", help="TOML file with a [posterior] table (flags override it)")
-    post.add_argument("--model", required=False, default=None, help="model or mixture (required)")
+    post.add_argument(
+        "--model",
+        required=False,
+        default=None,
+        help="model or mixture (required); a comma-separated list or 'all' (every single-lobe model) samples each "
+        "and ranks them by PSIS-LOO",
+    )
     post.add_argument(
         "--likelihood",
         choices=LIKELIHOODS,
@@ -74,8 +80,6 @@ def add_parser(commands, config_defaults=None) -> None:
 
 
 def run(args) -> int:
-    from ..report import write_json
-    from ..report.posterior_report import write_posterior_report
     from ..sampling import posterior
 
     if args.report is None and args.json is None:
@@ -85,16 +89,17 @@ def run(args) -> int:
     check_output(args.json, args.force, [args.file])
     if args.resume and not args.checkpoint:
         raise ValueError("--resume needs the --checkpoint FILE to continue")
+    requested = [part.strip() for part in (args.model or "").split(",") if part.strip()]
+    several = requested == ["all"] or len(requested) > 1
+    if several and args.checkpoint:
+        raise ValueError("--checkpoint saves one chain: give one --model (run each model with its own checkpoint)")
     measurements = read(args.file, args.format, args.to_rgb)
     priors = dict(item.partition("=")[::2] for item in (args.prior or []))
     if any(not k.strip() for k in priors):
         raise ValueError("a --prior is not NAME=PRIOR")
     fix = key_values(args.fix, "fix")
     priors.update({k: f"fixed({v})" for k, v in fix.items()})
-    progress = not args.quiet and sys.stderr.isatty()
-    post = posterior(
-        measurements,
-        args.model,
+    kwargs = dict(
         priors=priors,
         likelihood=args.likelihood,
         walkers=args.walkers,
@@ -102,14 +107,43 @@ def run(args) -> int:
         burn=args.burn,
         thin=args.thin,
         seed=args.seed,
-        progress=progress,
         theta_max=args.theta_max,
         retro_hole=args.retro_hole,
         options=key_values(args.option, "option", str),
+    )
+    progress = not args.quiet and sys.stderr.isatty()
+    if several:
+        return _compare(args, measurements, requested, progress, kwargs)
+    post = posterior(
+        measurements,
+        args.model,
+        progress=progress,
         checkpoint=args.checkpoint,
         resume=args.resume,
         overwrite=args.force,
+        **kwargs,
     )
+    post = _with_validity(post)
+    if args.report:
+        from ..report.posterior_report import write_posterior_report
+
+        write_posterior_report(post, measurements, args.report, force=args.force)
+        print(
+            f"wrote {Path(args.report)}/ (report.html, summary.json, corner.png, trace.png, predictive.png, "
+            "correlation.png, chain.npz, posterior.nc)"
+        )
+    if args.json:
+        from ..report import write_json
+
+        write_json(post.to_dict(), args.json, overwrite=args.force)
+        print(f"wrote {args.json}")
+    if not post.converged:
+        return fail(f"posterior of {post.model.name}: {post.diagnostics['message']}") and 3
+    return 0
+
+
+def _with_validity(post):
+    """``post`` with P(max albedo > 1) in its diagnostics, its report printed with that line."""
     from dataclasses import replace
 
     from ..report.validity import posterior_validity
@@ -122,15 +156,35 @@ def run(args) -> int:
         f"over {validity['draws']} draws (max albedo: median {validity['max_albedo_median']:.3f}, "
         f"95 % below {validity['max_albedo_q95']:.3f})"
     )
+    return post
+
+
+def _compare(args, measurements, requested, progress, kwargs) -> int:
+    """Several models: each posterior sampled and reported, then all ranked by PSIS-LOO."""
+    from dataclasses import replace
+
+    from ..models import names
+    from ..sampling import compare_posteriors
+
+    models = names() if requested == ["all"] else requested
+    say = None if args.quiet else (lambda line: print(line, file=sys.stderr))
+    ranked = compare_posteriors(measurements, models, progress=say, progress_bars=progress, **kwargs)
+    posteriors = {name: _with_validity(post) for name, post in ranked.posteriors.items()}
+    ranked = replace(ranked, posteriors=posteriors)  # the same chains, with their validity
+    print(f"[[Model evidence]] PSIS-LOO over {ranked.observations} measured configurations")
+    print(ranked.table())
     if args.report:
-        write_posterior_report(post, measurements, args.report, force=args.force)
-        print(
-            f"wrote {Path(args.report)}/ (report.html, summary.json, corner.png, trace.png, predictive.png, "
-            "correlation.png, chain.npz, posterior.nc)"
-        )
+        from ..report.evidence_report import write_evidence_report
+
+        write_evidence_report(ranked, measurements, args.report, force=args.force)
+        print(f"wrote {Path(args.report)}/ (report.html, summary.json, compare.png, pareto_k.png, a folder per model)")
     if args.json:
-        write_json(post.to_dict(), args.json, overwrite=args.force)
+        from ..report import write_json
+        from ..report.evidence_report import evidence_summary
+
+        write_json(evidence_summary(ranked), args.json, overwrite=args.force)
         print(f"wrote {args.json}")
-    if not post.converged:
-        return fail(f"posterior of {post.model.name}: {post.diagnostics['message']}") and 3
+    waiting = [name for name, post in posteriors.items() if not post.converged]
+    if waiting:
+        return fail(f"not converged: {', '.join(waiting)}; their elpd are not final (more --steps, or auto)") and 3
     return 0

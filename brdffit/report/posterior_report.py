@@ -77,6 +77,21 @@ PLOTTED_STEPS = 500  # trace plot: every k-th step, at most this many per walker
 MAX_PIXELS = 1400  # the longer side of a figure: a corner plot of 9 parameters would be 1,800 px at 100 dpi
 
 
+class _QuietRootLogger:
+    """Within the block, the root logger passes errors only."""
+
+    def __enter__(self):
+        import logging
+
+        self._logger = logging.getLogger()
+        self._level = self._logger.level
+        self._logger.setLevel(logging.ERROR)
+
+    def __exit__(self, *exc):
+        self._logger.setLevel(self._level)
+        return False
+
+
 def _png(figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=min(100.0, MAX_PIXELS / max(figure.get_size_inches())))
@@ -108,16 +123,19 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
     if len(samples) > PLOTTED_SAMPLES:  # the contours are the same; the PNG stays small
         samples = samples[np.random.default_rng(0).choice(len(samples), PLOTTED_SAMPLES, replace=False)]
     truths = [post.fit.values.get(n, np.nan) for n in post.names]
-    fig = corner.corner(
-        samples,
-        labels=list(post.names),
-        truths=truths,
-        truth_color="C1",
-        quantiles=[0.16, 0.5, 0.84],
-        show_titles=True,
-        # each title's median and ± rounded to two digits of that parameter's posterior spread
-        title_fmt=[_title_format(float(np.std(samples[:, k], ddof=1))) for k in range(samples.shape[1])],
-    )
+    # corner logs "Too few points to create valid contours" on the root logger for a multimodal or
+    # one-sided pair; the figure shows it, and the terminal is for the report
+    with _QuietRootLogger():
+        fig = corner.corner(
+            samples,
+            labels=list(post.names),
+            truths=truths,
+            truth_color="C1",
+            quantiles=[0.16, 0.5, 0.84],
+            show_titles=True,
+            # each title's median and ± rounded to two digits of that parameter's posterior spread
+            title_fmt=[_title_format(float(np.std(samples[:, k], ddof=1))) for k in range(samples.shape[1])],
+        )
     fig.suptitle("posterior (orange: Levenberg–Marquardt optimum)", y=1.02)
     figures["corner.png"] = _png(fig)
     plt.close(fig)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache, partial
 
@@ -40,8 +41,40 @@ class Target:
         )
 
 
+def _scaled_residuals(params, args, target: Target):
+    """r = k·(f − y) (or k·(ln f − ln y)) per value, flattened: the residuals before the noise scale."""
+    wi, wo, y, factor, offset, slope, inverse_scale, _ = args
+    prediction = target.layout.model.brdf(params, wi, wo).reshape(y.shape)
+    return residual_vector(prediction, y, factor, offset, slope, target.logarithmic) * inverse_scale.reshape(-1)
+
+
+def pointwise_log_likelihood(theta, args, target: Target):
+    """log p(y_j | θ) of every sample j (its channels together): (n,), normalised densities.
+
+    With r = k·(f − y) per value (k = weight½/stderr, or the log form's), a
+    Gaussian value has log N(r) + ln|k| − ln s, s the sampled noise scale
+    (1 without it); a Student-t value log t_ν(r/s) + ln|k| − ln s.  These are
+    the terms whose sum is the log-likelihood of ``_log_probability``, with
+    its constants, so that PSIS-LOO's elpd is a log density of the data.
+    """
+    y, factor, inverse_scale = args[2], args[3], args[6]
+    layout = target.layout
+    r = _scaled_residuals(layout.params(theta[: layout.n_free]), args, target)
+    log_k = jnp.log(jnp.abs(jnp.broadcast_to(factor, y.shape) * inverse_scale.reshape(y.shape))).reshape(-1)
+    ln_sigma = theta[-1] if target.nuisance else 0.0
+    z = r * jnp.exp(-ln_sigma)
+    if target.likelihood == "student_t":
+        nu = target.nu
+        constant = math.lgamma(0.5 * (nu + 1.0)) - math.lgamma(0.5 * nu) - 0.5 * math.log(nu * math.pi)
+        log_density = constant - 0.5 * (nu + 1.0) * jnp.log1p(z * z / nu)
+    else:
+        log_density = -0.5 * z * z - 0.5 * math.log(2.0 * math.pi)
+    values = log_density + log_k - ln_sigma
+    return values.reshape(y.shape).sum(axis=1)
+
+
 def _log_probability(theta, args, target: Target):
-    wi, wo, y, factor, offset, slope, inverse_scale, count = args
+    count = args[7]
     layout = target.layout
     n_model = layout.n_free
     params = layout.params(theta[:n_model])
@@ -53,8 +86,7 @@ def _log_probability(theta, args, target: Target):
     if layout.weights_free:  # a flat Dirichlet prior: every weight in [0, 1]
         weights = jnp.stack([params[f"w_{k}"] for k in range(layout.n_lobes)])
         log_prior = log_prior + jnp.where(jnp.all((weights >= 0) & (weights <= 1)), 0.0, -jnp.inf)
-    prediction = layout.model.brdf(params, wi, wo).reshape(y.shape)
-    r = residual_vector(prediction, y, factor, offset, slope, target.logarithmic) * inverse_scale.reshape(-1)
+    r = _scaled_residuals(params, args, target)
     log_scale = 0.0
     if target.nuisance:
         ln_sigma = theta[-1]

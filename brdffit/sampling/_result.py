@@ -34,6 +34,8 @@ class Posterior:
     source: str | None = None
     seed: int | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    target: Any = None  # the log-probability's ``Target`` (``_logprob``), for the pointwise likelihood
+    mask: np.ndarray | None = None  # the samples the likelihood used (θ limit, retro hole, weight > 0)
 
     @property
     def converged(self) -> bool:

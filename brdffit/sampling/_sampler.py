@@ -286,4 +286,6 @@ def posterior(
         measurements.source,
         seed,
         dict(options or {}),
+        target,
+        mask,
     )

@@ -9,7 +9,15 @@ lights.  Modules:
 """
 
 from ._maps import MAPS_FILE, MAPS_JSON, read_exr, read_maps, result_planes, write_exr, write_maps, write_previews
-from ._render import light_direction, load_fit, render_maps, render_sphere, tone_map, write_render
+from ._render import (
+    light_direction,
+    load_fit,
+    render_maps,
+    render_sphere,
+    render_sphere_grid,
+    tone_map,
+    write_render,
+)
 from ._stack import Emitter, Stack, load_stack, read_image, read_stack, stack_geometry, stack_problems, texel_positions
 
 __all__ = [
@@ -25,6 +33,7 @@ __all__ = [
     "load_fit",
     "render_maps",
     "render_sphere",
+    "render_sphere_grid",
     "tone_map",
     "write_render",
     "Emitter",

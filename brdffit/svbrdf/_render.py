@@ -65,6 +65,26 @@ def render_sphere(model: Model, params: dict[str, float], size: int = 256, light
     return image
 
 
+def render_sphere_grid(
+    model: Model, draws: list[dict[str, float]], size: int = 128, light=(45.0, 30.0), gap: int = 2
+) -> np.ndarray:
+    """Spheres of several parameter sets (posterior draws) in a near-square grid, row by row: one linear image.
+
+    One image, so one tone map: a brighter or sharper highlight in one draw
+    looks brighter or sharper beside the others.
+    """
+    if not draws:
+        raise ValueError("no draws to render")
+    columns = math.ceil(math.sqrt(len(draws)))
+    rows = math.ceil(len(draws) / columns)
+    image = np.zeros((rows * size + (rows - 1) * gap, columns * size + (columns - 1) * gap, model.channels))
+    for index, params in enumerate(draws):
+        row, column = divmod(index, columns)
+        top, left = row * (size + gap), column * (size + gap)
+        image[top : top + size, left : left + size] = render_sphere(model, params, size, light)
+    return image
+
+
 def render_maps(model: Model, planes: dict[str, np.ndarray], light=(45.0, 30.0)) -> np.ndarray:
     """(H, W, C) linear radiance of the flat sample with per-texel parameters, seen from +z."""
     height, width = planes[model.param_names[0]].shape
