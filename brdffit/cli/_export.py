@@ -90,13 +90,14 @@ def _say(args, text: str) -> None:
 
 def run(args) -> int:
     source = Path(args.input)
-    if source.is_dir() and not (source / "maps.json").exists():
+    posterior_files = source.is_dir() and any((source / n).exists() for n in ("chain.npz", "summary.json"))
+    if posterior_files and not (source / "maps.json").exists():
         return _run_posterior(args, source)
     if args.draws:
         raise ValueError("--draws applies to a posterior report folder (brdffit posterior --report DIR)")
     if source.is_dir():
         return _run_maps(args, source)
-    from ..export import check_output, plan, write
+    from ..export import check_output, plan, with_validity, write
 
     if args.to != "mitsuba" and args.verify:
         raise ValueError("--verify applies to --to mitsuba only")
@@ -113,7 +114,7 @@ def run(args) -> int:
         "mitsuba": {"distribution": args.distribution},
         "gltf": {"extensions": args.extensions, "collapse": args.collapse},
     }.get(args.to, {})
-    result = plan(material, args.to, **options)
+    result = with_validity(plan(material, args.to, **options))
     if args.verify:
         from ..export.mitsuba import verify
 

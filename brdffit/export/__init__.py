@@ -35,7 +35,18 @@ SUFFIXES = {"mitsuba": (".xml", ".json"), "gltf": (".gltf",), "materialx": (".mt
 DISTRIBUTIONS = ("auto", "beckmann", "ggx")  # mitsuba: the family of refitted lobes
 EXTENSIONS = ("auto", "none", "specular")  # gltf: KHR_materials_specular
 
-__all__ = ["DISTRIBUTIONS", "EXTENSIONS", "SUFFIXES", "TARGETS", "export", "export_maps", "load", "plan", "write"]
+__all__ = [
+    "DISTRIBUTIONS",
+    "EXTENSIONS",
+    "SUFFIXES",
+    "TARGETS",
+    "export",
+    "export_maps",
+    "load",
+    "plan",
+    "with_validity",
+    "write",
+]
 
 
 def load(fit: Any, model: str | None = None):
@@ -92,6 +103,16 @@ def plan(fit: Any, to: str, **options):
     return target_plan(material, **options)
 
 
+def with_validity(result):
+    """``result`` with the fitted material's physical validity (``brdffit.report.validity``) in its metadata."""
+    import dataclasses
+
+    from ..report.validity import physical_validity
+
+    validity = physical_validity(result.material.model, result.material.params)
+    return dataclasses.replace(result, extra={**result.extra, "validity": validity})
+
+
 def write(result, out, overwrite: bool = False, protect=()) -> Path:
     """Write an ``brdffit.export.common.ExportResult`` to ``out`` (atomically)."""
     if result.target == "mitsuba":
@@ -107,7 +128,7 @@ def export(fit: Any, to: str, out, *, overwrite: bool = False, **options):
     """Plan and write: ``export("fit.json", "gltf", "material.gltf")``; returns the ExportResult."""
     inputs = [fit] if isinstance(fit, (str, Path)) else []
     check_output(to, out, overwrite, inputs)
-    result = plan(fit, to, **options)
+    result = with_validity(plan(fit, to, **options))
     write(result, out, overwrite=overwrite, protect=inputs)
     return result
 

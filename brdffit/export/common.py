@@ -262,6 +262,13 @@ class ExportResult:
                 )
                 + f" (largest difference {100 * albedo['max_rel']:.3g} %)"
             )
+        validity = self.extra.get("validity")
+        if validity:
+            albedo = validity["albedo"]
+            lines.append(
+                f"  physical validity of the fit: max directional albedo {albedo['max']:.4f} at θi = "
+                f"{albedo['at_theta_i']:g}°" + (" (> 1: not energy conserving)" if albedo["exceeds_one"] else " (≤ 1)")
+            )
         for note in self.notes:
             lines.append(f"  note: {note}")
         return "\n".join(lines)

@@ -72,7 +72,9 @@ def read_maps(folder) -> ParameterMaps:
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ValueError(f"{folder}: no maps.json (is this a parameter-maps folder?)") from None
+        raise ValueError(
+            f"{folder}: no maps.json (a parameter-maps folder), nor a posterior report folder's summary.json"
+        ) from None
     except json.JSONDecodeError as error:
         raise ValueError(f"{meta_path}: not valid JSON ({error.msg} at line {error.lineno})") from None
     for key in ("model", "width", "height", "parameters"):

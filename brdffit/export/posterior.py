@@ -128,7 +128,7 @@ def export_posterior(
     before any is written; each is written atomically.
     """
     from ..sampling import read_posterior
-    from . import check_output, write
+    from . import check_output, with_validity, write
 
     stored = read_posterior(folder)
     name = name or stored.model.name.replace("+", "_")
@@ -137,7 +137,11 @@ def export_posterior(
     median_result = _plan(stored, stored.median(), to, name, options)
     say(f"renderer-value intervals from {interval_draws} posterior draws")
     posterior = renderer_intervals(stored, to, median_result, interval_draws, seed, **options)
-    median_result = dataclasses.replace(median_result, extra={**median_result.extra, "posterior": posterior})
+    if stored.validity is not None:  # P(max albedo > 1) over the draws, as `brdffit posterior` measured it
+        posterior["validity"] = stored.validity
+    median_result = with_validity(
+        dataclasses.replace(median_result, extra={**median_result.extra, "posterior": posterior})
+    )
     variants = []
     for index, params in enumerate(stored.draws(draws, seed + 1) if draws else [], 1):
         say(f"draw {index}/{draws}")

@@ -303,6 +303,7 @@ img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}</styl
 <p>Likelihood: {html.escape(post.likelihood)}. Credible intervals are central (68 %: 16–84 %, 95 %: 2.5–97.5 %).</p>
 {_table(["parameter", "median", "mean", "sd", "68 %", "95 %", "LM ± stderr", "τ", "ESS", "R̂"], rows)}
 <h3>Warnings</h3><ul>{warnings_html}</ul>
+{_validity_html(d.get("validity"))}
 <h2>Roughness uncertainty</h2>
 <p>The roughness in the other common conventions, with its credible intervals (each interval is the transformed
 posterior sample, so it is exact for the monotone maps).</p>
@@ -325,6 +326,20 @@ posterior sample, so it is exact for the monotone maps).</p>
 <p>Files: summary.json, chain.npz, posterior.nc (ArviZ), the PNG figures. Made by brdffit.</p>
 </body></html>
 """
+
+
+def _validity_html(validity) -> str:
+    """P(max directional albedo > 1) over posterior draws (``brdffit.report.validity.posterior_validity``)."""
+    if not validity:
+        return ""
+    p = validity["p_albedo_above_one"]
+    verdict = '<span class="bad">not energy conserving</span>' if p > 0.5 else ("physical" if p == 0 else "in doubt")
+    return (
+        "<h2>Physical validity</h2>"
+        f"<p>P(max directional albedo &gt; 1) = {p:.3f} ± {validity['p_stderr']:.3f} over {validity['draws']} "
+        f"posterior draws ({verdict}); the largest albedo over θi = 0–85°: median {validity['max_albedo_median']:.4f}, "
+        f"95 % of draws below {validity['max_albedo_q95']:.4f}.</p>"
+    )
 
 
 def write_posterior_report(post, measurements: Measurements, out, *, force: bool = False) -> Path:

@@ -29,6 +29,7 @@ class StoredPosterior:
     samples: np.ndarray
     fixed: dict[str, float]
     converged: bool | None = None  # the chain's verdict, from summary.json
+    validity: dict | None = None  # P(max albedo > 1) over draws, from summary.json (``brdffit posterior``)
 
     def draw(self, index: int) -> dict[str, float]:
         """Draw ``index`` as the model's parameters (fixed ones and the derived weight included)."""
@@ -107,5 +108,9 @@ def read_posterior(folder) -> StoredPosterior:
     missing = [n for n in model.param_names if n not in names and n not in fixed and not n.startswith("w_")]
     if missing:
         raise ValueError(f"{chain_path}: no draws of {', '.join(missing)} for model {model.name}")
-    converged = (summary.get("diagnostics") or {}).get("converged")
-    return StoredPosterior(folder, model, names, samples, fixed, None if converged is None else bool(converged))
+    diagnostics = summary.get("diagnostics") or {}
+    converged = diagnostics.get("converged")
+    validity = diagnostics.get("validity") if isinstance(diagnostics.get("validity"), dict) else None
+    return StoredPosterior(
+        folder, model, names, samples, fixed, None if converged is None else bool(converged), validity
+    )

@@ -89,6 +89,9 @@ def test_synth_fit_export_all_targets(fit_json, tmp_path, capsys):
     extras = document["materials"][0]["extras"]["brdffit"]
     assert extras["fit"]["params"]["alpha"] == alpha and extras["exact"] is True
     assert "KHR_materials_specular" in out and "note:" in out
+    # the fit's physical validity travels with the material (a GGX lobe with ks < 1: albedo below 1)
+    assert extras["validity"]["albedo"]["exceeds_one"] is False and 0 < extras["validity"]["albedo"]["max"] < 1
+    assert "physical validity of the fit: max directional albedo" in out
 
     code, out, err = run(
         capsys,

@@ -2,6 +2,7 @@
 
 import json
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import data_synth
 from brdffit.cli import main
 from brdffit.export.posterior import renderer_intervals, renderer_values, variant_paths
 from brdffit.report.posterior_report import write_posterior_report
+from brdffit.report.validity import physical_validity, posterior_validity
 from brdffit.sampling import posterior, read_posterior
 from brdffit.svbrdf import render_sphere, render_sphere_grid
 
@@ -32,6 +34,7 @@ def folder(tmp_path_factory):
         "beckmann", {"kd": 0.1, "ks": 0.6, "sigma": 0.2}, DESIGN, data_synth.Noise(relative=0.1), seed=3
     )
     post = posterior(m, "beckmann", steps=400, walkers=12, progress=False, seed=2)
+    post = replace(post, diagnostics={**post.diagnostics, "validity": posterior_validity(post)})  # as the CLI does
     return write_posterior_report(post, m, tmp_path_factory.mktemp("post") / "beckmann")
 
 
@@ -96,6 +99,12 @@ def test_an_exact_export_carries_the_draws_own_quantiles_and_writes_variants(fol
         assert intervals["alpha_0"][label] == pytest.approx(np.percentile(sigma, q), rel=1e-9)
     assert intervals["alpha_0"]["exported"] == pytest.approx(stored.median()["sigma"])
     assert intervals["alpha_0"]["q2.5"] < intervals["alpha_0"]["q97.5"]
+    # physical validity: of the exported median, and the posterior's P(max albedo > 1) carried over
+    expected = physical_validity(stored.model, stored.median())
+    assert metadata["validity"]["albedo"]["max"] == pytest.approx(expected["albedo"]["max"], rel=1e-12)
+    assert metadata["posterior"]["validity"] == stored.validity and stored.validity["p_albedo_above_one"] == 0.0
+    assert "physical validity of the fit: max directional albedo" in text
+    assert "<h2>Physical validity</h2>" in (folder / "report.html").read_text()
     drawn = [d["sigma"] for d in stored.draws(2, seed=5)]
     for path, sigma_k in zip(variants, drawn):
         assert f'"sigma": {sigma_k!r}' in path.read_text() or f"{sigma_k:.9g}" in path.read_text()
