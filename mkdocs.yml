@@ -76,6 +76,8 @@ nav:
   - Models: models.md
   - Fitting: fitting.md
   - Posterior: posterior.md
+  - Physical validity: validity.md
+  - Where to measure next: planning.md
   - Model evidence: evidence.md
   - A posterior in a renderer: renderers.md
   - Batches and image stacks: batches.md
@@ -95,6 +97,7 @@ nav:
       - Models and evaluation: api/models.md
       - Fitting: api/fitting.md
       - Posterior: api/posterior.md
+      - Planning: api/planning.md
       - Batches: api/batch.md
       - Geometry and conventions: api/geometry.md
       - Real materials: api/datasets.md

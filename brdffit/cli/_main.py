@@ -11,11 +11,37 @@ import argparse
 import sys
 
 from .._caches import enable_compilation_cache
-from . import _convert, _demo, _export, _fit, _fit_images, _models, _posterior, _render, _show, _synth, _synth_images
+from . import (
+    _convert,
+    _demo,
+    _export,
+    _fit,
+    _fit_images,
+    _models,
+    _plan,
+    _posterior,
+    _render,
+    _show,
+    _synth,
+    _synth_images,
+)
 from ._common import Parser, configure_cpu_devices, fail
 
 # in the order of ``brdffit --help``
-COMMANDS = (_models, _synth, _show, _fit, _posterior, _demo, _convert, _fit_images, _synth_images, _render, _export)
+COMMANDS = (
+    _models,
+    _synth,
+    _show,
+    _fit,
+    _posterior,
+    _plan,
+    _demo,
+    _convert,
+    _fit_images,
+    _synth_images,
+    _render,
+    _export,
+)
 
 
 def build_parser(config_defaults=None, only: str | None = None) -> argparse.ArgumentParser:

@@ -9,14 +9,9 @@ import pytest
 
 import brdffit
 from brdffit.cli import main
+from tests.cli_run import run
 
 DATA = Path(__file__).parent.parent / "data"
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _one_line_error(err):

@@ -3,19 +3,10 @@
 import json
 
 import data_synth
-from brdffit.cli import main
 from brdffit.io import write_csv
+from tests.cli_run import run
 
 TWO_LOBES = {"kd": 0.1, "ks": 0.8, "sigma_0": 0.08, "sigma_1": 0.35, "w_0": 0.4}
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_several_models_are_ranked_in_the_text_the_json_and_the_report(tmp_path, capsys):

@@ -8,17 +8,9 @@ from pathlib import Path
 import pytest
 
 from brdffit.cli import main
+from tests.cli_run import run
 
 from ..unit.test_export import validate_gltf, write_maps
-
-
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:  # argparse's own errors
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_line_error(err):

@@ -7,17 +7,9 @@ import pytest
 
 import brdffit
 from brdffit.cli import main
+from tests.cli_run import run
 
 CONFIGS = Path(__file__).parent.parent.parent / "configs"
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _one_line(err):

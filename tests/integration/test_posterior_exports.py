@@ -8,23 +8,14 @@ import numpy as np
 import pytest
 
 import data_synth
-from brdffit.cli import main
 from brdffit.export.posterior import renderer_intervals, renderer_values, variant_paths
 from brdffit.report.posterior_report import write_posterior_report
 from brdffit.report.validity import physical_validity, posterior_validity
 from brdffit.sampling import posterior, read_posterior
 from brdffit.svbrdf import render_sphere, render_sphere_grid
+from tests.cli_run import run
 
 DESIGN = data_synth.make_design("in_plane", theta_i=[15, 35, 55], step=3.0, theta_max=80.0, retro_hole=3.0)
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

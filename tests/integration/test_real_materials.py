@@ -8,19 +8,13 @@ import numpy as np
 import pytest
 
 import brdffit
-from brdffit.cli import main
 from brdffit.datasets import comparison, merl, nbrdf
 from brdffit.models import get as get_model
+from tests.cli_run import run
 
 ROOT = Path(__file__).parents[2]
 EXAMPLES = ROOT / "examples" / "data"
 os.environ.setdefault("BRDFFIT_CACHE_DIR", "off")
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_line_error(err):

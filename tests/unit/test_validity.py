@@ -79,3 +79,24 @@ def test_the_draws_quadrature_is_directional_albedo():
     for d in range(2):
         one = directional_albedo(model, {k: float(v[d]) for k, v in draws.items()}, (0.0, 40.0, 80.0))
         np.testing.assert_allclose(together[d], one, rtol=1e-10)
+
+
+@pytest.mark.parametrize("sigma", [0.1, 0.3])
+def test_a_normalised_beckmann_lobe_has_the_albedo_of_an_independent_quadrature(sigma):
+    """ks = 1, kd = 0, θi = 0: ρ = 2π ∫₀¹ f(θo) μ dμ (μ = cos θo; f does not depend on φo at normal
+    incidence), by 4,000-node Gauss–Legendre in μ over ωo: not the half-vector rule of validity.py."""
+    import jax
+
+    model = get("beckmann")
+    params = {"kd": 0.0, "ks": 1.0, "sigma": sigma}
+    nodes, weights = np.polynomial.legendre.leggauss(4000)
+    mu, w = 0.5 * (nodes + 1.0), 0.5 * weights
+    wo = np.stack([np.sqrt(1.0 - mu**2), np.zeros_like(mu), mu], axis=1)
+    wi = np.broadcast_to([0.0, 0.0, 1.0], wo.shape)
+    with jax.enable_x64(True):
+        f = np.asarray(model.brdf(params, wi, wo)).reshape(-1)
+    expected = 2.0 * np.pi * np.sum(w * f * mu)
+    assert 0.8 < expected < 1.0 + 1e-9  # Smith masking loses energy at most: ≈ 1 for a smooth lobe at θi = 0
+    albedo = physical_validity(model, params)["albedo"]
+    assert albedo["theta_i"][0] == 0.0
+    assert albedo["max_over_channels"][0] == pytest.approx(expected, rel=2e-4)
