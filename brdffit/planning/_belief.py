@@ -52,6 +52,13 @@ def assemble(model: Model, free, fixed: Mapping, theta) -> dict:
         return {name: float(np.sqrt(self.covariance[k, k])) for k, name in enumerate(self.free)}
 
 
+def _held(model: Model, values: Mapping[str, float], free) -> dict[str, float]:
+    """The parameters held at their values: all but the free ones and, when any weight is free, a
+    mixture's last weight (derived from the others at every draw by ``assemble``)."""
+    derived = {f"w_{len(model.lobes) - 1}"} if model.is_mixture and any(n.startswith("w_") for n in free) else set()
+    return {n: float(v) for n, v in values.items() if n not in free and n not in derived}
+
+
 def _inside(model: Model, draws: np.ndarray, free) -> np.ndarray:
     """Draws moved inside the parameters' bounds (a Laplace draw of a value near a bound can leave it)."""
     specs = {p.name: p for p in model.param_specs}
@@ -106,7 +113,7 @@ def belief_from_fit(fit, draws: int = DRAWS, seed: int = 0) -> Belief:
     rng = np.random.default_rng(seed)
     jitter = np.linalg.cholesky(matrix + 1e-300 * np.eye(len(free))) @ rng.standard_normal((len(free), draws))
     samples = np.vstack([centre, (centre[:, None] + jitter).T[: draws - 1]])  # the optimum is one of the draws
-    fixed = {n: v for n, v in material.params.items() if n not in free}
+    fixed = _held(material.model, material.params, free)
     return Belief(material.model, tuple(free), _inside(material.model, samples, free), fixed, matrix, where)
 
 
@@ -121,8 +128,7 @@ def belief_from_posterior(folder, draws: int = DRAWS, seed: int = 0) -> Belief:
     rng = np.random.default_rng(seed)
     chosen = samples[rng.choice(len(samples), size=min(draws, len(samples)), replace=False)]
     covariance = np.atleast_2d(np.cov(samples, rowvar=False))
-    median = stored.median()
-    fixed = {n: v for n, v in median.items() if n not in free}
+    fixed = _held(stored.model, stored.median(), free)
     return Belief(stored.model, free, chosen, fixed, covariance, str(folder))
 
 

@@ -206,3 +206,17 @@ def test_the_shipped_instrument_example_loads():
     instrument = load_instrument(Path(__file__).parents[2] / "configs" / "instrument_example.toml")
     assert instrument.name == "lab goniometer" and len(instrument.collisions) == 1
     assert len(instrument.candidates()[0]) > 10_000
+
+
+def test_a_mixture_s_last_weight_follows_the_free_weights_at_every_draw():
+    """From a two-lobe fit: w_1 is not held at the fit's value but is 1 − w_0 in each Laplace draw."""
+    truth = {"kd": 0.1, "ks": 0.8, "sigma_0": 0.08, "sigma_1": 0.35, "w_0": 0.4}
+    design = data_synth.make_design("in_plane", theta_i=[10, 30, 50, 70], step=4.0, theta_max=80.0, retro_hole=3.0)
+    data = data_synth.synthesize("beckmann+beckmann", truth, design, data_synth.Noise(relative=0.03), seed=2)
+    belief = belief_from_fit(brdffit.fit(data, "beckmann+beckmann"))
+    assert "w_0" in belief.free and "w_1" not in belief.free and "w_1" not in belief.fixed
+    for theta in belief.draws:
+        params = belief.params(theta)
+        assert params["w_0"] + params["w_1"] == pytest.approx(1.0)
+    plan = plan_measurements(belief, Instrument(theta_i=(10, 70, 20), theta_o=(0, 80, 5)), 5)
+    assert plan.interest == ("sigma_0", "sigma_1") and np.all(np.diff(plan.stderr, axis=0) <= 0)
