@@ -59,7 +59,7 @@ def plot_plan(plan: Plan, path, overwrite: bool = False) -> Path:
     for k in range(min(10, len(plan))):
         polar.annotate(str(k + 1), (np.deg2rad(plan.phi_o[k] - plan.phi_i[k]), plan.theta_o[k]), fontsize=7)
     polar.set_rlim(0, 90)
-    polar.set_title("next configurations: θo (radius), φo − φi (angle)", fontsize=9, pad=18)
+    polar.set_title("next configurations: θo (radius), φo − φi (angle)", fontsize=9, pad=22)
     figure.colorbar(points, ax=polar, label="θi (°)", shrink=0.8)
     curve = figure.add_subplot(1, 2, 2)
     for k, name in enumerate(plan.interest):
@@ -68,7 +68,7 @@ def plot_plan(plan: Plan, path, overwrite: bool = False) -> Path:
     curve.set_ylabel("expected stderr (linearised)")
     curve.grid(True, which="both", alpha=0.3)
     curve.legend()
-    figure.tight_layout()
+    figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.96))  # room for the polar plot's title
     with atomic_write(path, "wb") as stream:
         figure.savefig(stream, format="png", dpi=100)
     plt.close(figure)
