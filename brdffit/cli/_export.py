@@ -83,6 +83,14 @@ def add_parser(commands, config_defaults=None) -> None:
     export.set_defaults(run=run)
 
 
+def _target_options(args) -> dict:
+    """The options of ``--to``'s exporter (``brdffit.export.plan``)."""
+    return {
+        "mitsuba": {"distribution": args.distribution},
+        "gltf": {"extensions": args.extensions, "collapse": args.collapse},
+    }.get(args.to, {})
+
+
 def _say(args, text: str) -> None:
     if not args.quiet:
         print(text)
@@ -110,10 +118,7 @@ def run(args) -> int:
     if args.name:
         material = dataclasses.replace(material, name=args.name)
     enable_compilation_cache()
-    options = {
-        "mitsuba": {"distribution": args.distribution},
-        "gltf": {"extensions": args.extensions, "collapse": args.collapse},
-    }.get(args.to, {})
+    options = _target_options(args)
     result = with_validity(plan(material, args.to, **options))
     if args.verify:
         from ..export.mitsuba import verify
@@ -166,10 +171,7 @@ def _run_posterior(args, folder: Path) -> int:
     if not 1 <= args.interval_draws <= 100_000:
         raise ValueError(f"--interval-draws {args.interval_draws}: give at least one draw")
     enable_compilation_cache()
-    options = {
-        "mitsuba": {"distribution": args.distribution},
-        "gltf": {"extensions": args.extensions, "collapse": args.collapse},
-    }.get(args.to, {})
+    options = _target_options(args)
     say = None if args.quiet else print
     median, variants = export_posterior(
         folder,

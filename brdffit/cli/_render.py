@@ -44,17 +44,13 @@ def add_parser(commands, config_defaults=None) -> None:
 
 
 def run(args) -> int:
-    from ..svbrdf import load_fit, render_maps, render_sphere, write_render
+    from ..svbrdf import check_render_output, load_fit, render_maps, render_sphere, write_render
 
     if len(args.light) != 2:
         raise ValueError("--light takes THETA,PHI in degrees")
     if not 0 <= args.light[0] < 90:
         raise ValueError(f"--light: zenith {args.light[0]:g}° is below the horizon (use 0 ≤ θ < 90)")
-    out = Path(args.out)
-    if out.suffix.lower() not in (".exr", ".png"):
-        raise ValueError(f"{out}: write .exr (linear) or .png (tone-mapped)")
-    if out.exists() and not args.force:
-        raise ValueError(f"{out}: file exists (use --force to replace it)")
+    check_render_output(args.out, args.force)
     if args.size is not None and args.size < 8:
         raise ValueError(f"--size {args.size}: use at least 8 pixels")
     source = Path(args.source)

@@ -64,12 +64,17 @@ def _draws(post: Posterior, draws: int) -> np.ndarray:
     return np.ascontiguousarray(kept[::stride].transpose(1, 0, 2))
 
 
-@float64
 def log_likelihood_draws(post: Posterior, measurements: Measurements, draws: int = DRAWS) -> np.ndarray:
     """log p(y_j | θ_s): (walkers, draws per walker, used samples), at up to ``draws`` posterior draws.
 
     ``measurements`` must be the data ``post`` was sampled from.
     """
+    return _pointwise(post, measurements, _draws(post, draws))
+
+
+@float64
+def _pointwise(post: Posterior, measurements: Measurements, theta: np.ndarray) -> np.ndarray:
+    """``log_likelihood_draws`` at the draws ``theta`` (walkers, S, P)."""
     if post.target is None or post.mask is None:
         raise ValueError("this posterior does not carry its likelihood (made by an older brdffit): sample it again")
     if len(measurements) != len(post.mask):
@@ -77,7 +82,6 @@ def log_likelihood_draws(post: Posterior, measurements: Measurements, draws: int
             f"{measurements.source or 'measurements'}: {len(measurements)} samples, but the posterior of "
             f"{post.model.name} was sampled from {len(post.mask)}"
         )
-    theta = _draws(post, draws)
     flat = theta.reshape(-1, theta.shape[2])
     target = post.target
     _, args = likelihood_arguments(measurements, target.likelihood, target.nuisance, post.mask)
@@ -99,7 +103,7 @@ def loo(post: Posterior, measurements: Measurements, draws: int = DRAWS):
     theta = _draws(post, draws)
     data = az.from_dict(
         posterior={name: theta[:, :, i] for i, name in enumerate(post.names)},
-        log_likelihood={"y": log_likelihood_draws(post, measurements, draws)},
+        log_likelihood={"y": _pointwise(post, measurements, theta)},
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the Pareto-k warning: reported by ``Evidence`` with its count

@@ -10,6 +10,7 @@ lights.  Modules:
 
 from ._maps import MAPS_FILE, MAPS_JSON, read_exr, read_maps, result_planes, write_exr, write_maps, write_previews
 from ._render import (
+    check_render_output,
     light_direction,
     load_fit,
     render_maps,
@@ -32,6 +33,7 @@ __all__ = [
     "light_direction",
     "load_fit",
     "render_maps",
+    "check_render_output",
     "render_sphere",
     "render_sphere_grid",
     "tone_map",

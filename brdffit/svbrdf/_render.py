@@ -112,15 +112,21 @@ def tone_map(image: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
 
 
-def write_render(path, image: np.ndarray, overwrite: bool = False) -> Path:
-    """Write a render: ``.exr`` (linear float) or ``.png`` (tone-mapped 8-bit), atomically."""
-    import OpenImageIO as oiio
-
+def check_render_output(path, overwrite: bool = False) -> Path:
+    """Refuse, before any work, an output that is not ``.exr`` or ``.png`` or that exists (without overwrite)."""
     path = Path(path)
     if path.suffix.lower() not in (".exr", ".png"):
         raise ValueError(f"{path}: write .exr (linear) or .png (tone-mapped)")
     if path.exists() and not overwrite:
         raise ValueError(f"{path}: file exists (use --force to replace it)")
+    return path
+
+
+def write_render(path, image: np.ndarray, overwrite: bool = False) -> Path:
+    """Write a render: ``.exr`` (linear float) or ``.png`` (tone-mapped 8-bit), atomically."""
+    import OpenImageIO as oiio
+
+    path = check_render_output(path, overwrite)
     data = image if path.suffix.lower() == ".exr" else tone_map(image)
     if data.shape[-1] == 1 and path.suffix.lower() == ".png":
         data = np.repeat(data, 3, axis=-1)
