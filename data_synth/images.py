@@ -80,6 +80,34 @@ def _model_maps(model: brdffit.models.Model, maps: Mapping[str, np.ndarray]) -> 
     return out
 
 
+def _stack_of(lights, camera: Emitter, width: float) -> Stack:
+    return Stack(Path("."), width, camera, tuple(Path(f"light_{k:02d}") for k in range(len(lights))), tuple(lights), {})
+
+
+def _radiance_rows(model, maps, stack: Stack, rows: tuple[int, int], noise, relative_noise: float) -> np.ndarray:
+    """(n_lights, end − begin, W, C) float32 radiance of rows [begin, end); ``noise``: the run's Generator."""
+    height, width_px = next(iter(maps.values())).shape
+    begin, end = rows
+    wi, wo, irradiance = stack_geometry(stack, height, width_px, rows)
+    flat = {name: plane[begin:end].reshape(-1, 1) for name, plane in maps.items()}
+    with jax.enable_x64(True):
+        brdf = np.asarray(
+            jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in flat.items()}, jnp.asarray(wi), jnp.asarray(wo))
+        )
+    brdf = brdf.reshape(*wi.shape[:2], model.channels)
+    radiance = brdf * (irradiance * np.clip(wi[..., 2], 0.0, None))[..., None]
+    if relative_noise:
+        # drawn texel by texel in row-major order, so the noise of a texel does not depend on the row blocks
+        radiance = radiance * (1.0 + relative_noise * noise.standard_normal(radiance.shape))
+    images = np.moveaxis(radiance, 1, 0).reshape(len(stack.lights), end - begin, width_px, model.channels)
+    return images.astype(np.float32)
+
+
+def _row_blocks(height: int, width_px: int, texels: int = 65_536):
+    step = max(1, texels // width_px)
+    return [(begin, min(begin + step, height)) for begin in range(0, height, step)]
+
+
 def render_stack(
     model,
     maps: Mapping[str, np.ndarray],
@@ -92,22 +120,9 @@ def render_stack(
     """(n_lights, H, W, C) radiance of the sample, and the model's truth maps ({name: (H, W)})."""
     maps = _model_maps(model, maps)
     height, width_px = next(iter(maps.values())).shape
-    stack = Stack(
-        Path("."), width, camera, tuple(Path(f"light_{k:02d}") for k in range(len(lights))), tuple(lights), {}
-    )
-    wi, wo, irradiance = stack_geometry(stack, height, width_px)
-    flat = {name: plane.reshape(-1, 1) for name, plane in maps.items()}
-    with jax.enable_x64(True):
-        brdf = np.asarray(
-            jax.jit(model.brdf)({k: jnp.asarray(v) for k, v in flat.items()}, jnp.asarray(wi), jnp.asarray(wo))
-        )
-    brdf = brdf.reshape(*wi.shape[:2], model.channels)
-    radiance = brdf * (irradiance * np.clip(wi[..., 2], 0.0, None))[..., None]
-    if relative_noise:
-        rng = np.random.default_rng(seed)
-        radiance = radiance * (1.0 + relative_noise * rng.standard_normal(radiance.shape))
-    images = np.moveaxis(radiance, 1, 0).reshape(len(lights), height, width_px, model.channels)
-    return images.astype(np.float32), maps
+    stack, noise = _stack_of(lights, camera, width), np.random.default_rng(seed)
+    blocks = [_radiance_rows(model, maps, stack, rows, noise, relative_noise) for rows in _row_blocks(height, width_px)]
+    return np.concatenate(blocks, axis=1), maps
 
 
 def _vector(values) -> str:
@@ -139,11 +154,19 @@ def write_stack(
     model = brdffit.models.get(model, channels=channels) if isinstance(model, str) else model
     maps = default_maps(size, size, model.channels) if maps is None else maps
     lights = default_lights() if lights is None else list(lights)
-    images, truth = render_stack(model, maps, lights, camera, width, relative_noise, seed)
+    truth = _model_maps(model, maps)
+    height, width_px = next(iter(truth.values())).shape
+    stack = _stack_of(lights, camera, width)
+    blocks = _row_blocks(height, width_px)
+
+    def rendered():  # the images a block of rows at a time: memory follows the block, not the stack
+        noise = np.random.default_rng(seed)
+        for rows in blocks:
+            yield rows, _radiance_rows(model, truth, stack, rows, noise, relative_noise)
+
     scale = 1.0
-    if image_format in ("png", "tif"):
-        scale = float(np.max(images)) * 1.05
-        images = np.clip(images / scale, 0.0, 1.0)
+    if image_format in ("png", "tif"):  # a first pass for the brightest pixel
+        scale = max(float(np.max(images)) for _, images in rendered()) * 1.05
     folder = Path(folder)
     with atomic_folder(folder, overwrite=overwrite) as staging:
         lines = [
@@ -159,9 +182,11 @@ def write_stack(
             lines.append(f"direction = {_vector(camera.direction)}")
         if relative_noise:
             lines += ["", "[noise]", f"relative = {relative_noise:g}", "floor = 1e-6"]
-        for k, (light, image) in enumerate(zip(lights, images)):
-            name = f"light_{k:02d}.{image_format}"
-            _write_image(staging / name, image, image_format)
+        names = [f"light_{k:02d}.{image_format}" for k in range(len(lights))]
+        with _ImageWriters([staging / name for name in names], height, width_px, model.channels, image_format) as out:
+            for rows, images in rendered():
+                out.write(rows, np.clip(images / scale, 0.0, 1.0) if image_format in ("png", "tif") else images)
+        for light, name in zip(lights, names):
             key, vector = (
                 ("direction", light.direction) if light.direction is not None else ("position", light.position)
             )
@@ -177,15 +202,37 @@ def write_stack(
     return folder / "stack.toml"
 
 
-def _write_image(path: Path, image: np.ndarray, image_format: str) -> None:
-    import OpenImageIO as oiio
+class _ImageWriters:
+    """One OpenImageIO output per light, written a block of scanlines at a time (top to bottom)."""
 
-    height, width, channels = image.shape
-    pixel = {"exr": oiio.FLOAT, "hdr": oiio.FLOAT, "tif": oiio.UINT16, "png": oiio.UINT16}[image_format]
-    if image_format == "hdr" and channels == 1:
-        image = np.repeat(image, 3, axis=-1)
-        channels = 3
-    buffer = oiio.ImageBuf(oiio.ImageSpec(width, height, channels, oiio.FLOAT))
-    buffer.set_pixels(oiio.ROI(), np.ascontiguousarray(image, np.float32))
-    if not buffer.write(str(path), pixel):
-        raise OSError(f"{path}: cannot write: {buffer.geterror()}")
+    def __init__(self, paths, height: int, width: int, channels: int, image_format: str):
+        import OpenImageIO as oiio
+
+        pixel = {"exr": oiio.FLOAT, "hdr": oiio.FLOAT, "tif": oiio.UINT16, "png": oiio.UINT16}[image_format]
+        self.repeat = 3 if image_format == "hdr" and channels == 1 else 1  # HDR is RGB only
+        self.outputs = []
+        for path in paths:
+            spec = oiio.ImageSpec(width, height, channels * self.repeat, pixel)
+            output = oiio.ImageOutput.create(str(path))
+            if output is None or not output.open(str(path), spec):
+                self.close()
+                raise OSError(f"{path}: cannot write: {oiio.geterror()}")
+            self.outputs.append((path, output))
+
+    def write(self, rows: tuple[int, int], images: np.ndarray) -> None:
+        if self.repeat > 1:
+            images = np.repeat(images, self.repeat, axis=-1)
+        for (path, output), image in zip(self.outputs, images):
+            if not output.write_scanlines(rows[0], rows[1], 0, np.ascontiguousarray(image, np.float32)):
+                raise OSError(f"{path}: cannot write: {output.geterror()}")
+
+    def close(self) -> None:
+        for _, output in self.outputs:
+            output.close()
+        self.outputs = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

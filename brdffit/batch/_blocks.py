@@ -4,22 +4,26 @@
 ``fit_batch`` and, with a checkpoint folder, writes each finished block to
 ``block_KKKKK.npz`` there: written to a temporary file and renamed, so a block
 file is whole or absent whatever kills the run.  ``manifest.json`` holds the
-run's fingerprint (model, options, held parameters, loss, settings, and a
-SHA-256 of the problems' arrays); a resumed run must match it, fits only the
-blocks that have no file, and gives the same arrays as a run that was never
+run's fingerprint (model, options, held parameters, loss, settings, and the
+problems' ``digest()``); a resumed run must match it, fits only the blocks
+that have no file, and gives the same arrays as a run that was never
 interrupted, because each block is fitted the same way in both.
+
+The problems need only ``len()``, ``take(slice)`` and ``digest()``: a
+``Problems``, or a source that builds each block's problems when asked
+(``brdffit.svbrdf.StackTexels`` reads only the image rows of the block), so
+memory follows the block and the result arrays, not the whole batch.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tempfile
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -28,17 +32,18 @@ from ._result import AT_BOUND, BatchResult
 
 MANIFEST = "manifest.json"
 FIELDS = ("values", "stderr", "status", "steps", "chi2", "dof", "starts")
+COUNTS = ("retried",)  # a block's statistics that add up over the blocks
 DEFAULT_BLOCK_PROBLEMS = 65_536
 
 
-def problems_digest(problems: Problems) -> str:
-    """SHA-256 of every array of ``problems`` (the data a checkpoint belongs to)."""
-    digest = hashlib.sha256()
-    for name in ("wi", "wo", "y", "factor", "offset", "slope", "n_values"):
-        array = np.ascontiguousarray(getattr(problems, name))
-        digest.update(f"{name}{array.shape}{array.dtype}".encode())
-        digest.update(memoryview(array).cast("B"))
-    return digest.hexdigest()
+class BlockSource(Protocol):
+    """What ``fit_in_blocks`` needs of its problems: a count, a contiguous block of them, a digest of the data."""
+
+    def __len__(self) -> int: ...
+
+    def take(self, index: slice) -> Problems: ...
+
+    def digest(self) -> str: ...
 
 
 class BlockCheckpoint:
@@ -82,7 +87,7 @@ class BlockCheckpoint:
             return None
         try:
             with np.load(path) as saved:
-                return {name: saved[name] for name in FIELDS}
+                return {name: saved[name] for name in FIELDS + COUNTS}
         except (OSError, ValueError, KeyError) as error:
             raise ValueError(f"{path}: a damaged block file ({error}); remove it to fit the block again") from None
 
@@ -107,7 +112,7 @@ def _write_atomically(path: Path, data: bytes) -> None:
 
 
 def fit_in_blocks(
-    problems: Problems,
+    problems: Problems | BlockSource,
     fit: Callable[[Problems], BatchResult],
     *,
     block_problems: int = DEFAULT_BLOCK_PROBLEMS,
@@ -115,13 +120,18 @@ def fit_in_blocks(
     resume: bool = False,
     fingerprint: Mapping[str, Any] | None = None,
     report: Callable[[str], None] | None = None,
+    progress: bool = False,
 ) -> BatchResult:
     """``fit`` (a ``fit_batch`` with its settings) over blocks of ``block_problems``; one ``BatchResult``.
 
+    ``problems`` is a ``Problems`` or any ``BlockSource`` (``len``,
+    ``take(slice)``, ``digest()``); only one block's problems exist at a time,
+    and each block's results are copied into arrays for the whole batch.
     With ``checkpoint`` (a folder), every finished block is saved there and a
     run with ``resume=True`` fits only the blocks not yet saved.  ``fingerprint``
     names the settings a resumed run must share (the problems' digest is added).
-    ``report`` receives a line per block.
+    ``report`` receives a line per block; ``progress=True`` shows a progress bar
+    over the problems instead.
     """
     block_problems = int(block_problems)
     if block_problems < 1:
@@ -131,30 +141,47 @@ def fit_in_blocks(
     starts = list(range(0, total, block_problems))
     store = None
     if checkpoint is not None:
-        prints = dict(fingerprint or {}, problems=total, block_problems=block_problems, data=problems_digest(problems))
+        prints = dict(fingerprint or {}, problems=total, block_problems=block_problems, data=problems.digest())
         store = BlockCheckpoint(checkpoint, prints, resume=resume)
     elif resume:
         raise ValueError("resume needs the checkpoint folder to resume from")
-    parts: list[dict[str, np.ndarray]] = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, desc="fit blocks", unit="fit", leave=False, dynamic_ncols=True)
+    joined: dict[str, np.ndarray] = {}
+    added = dict.fromkeys(COUNTS, 0)
     first: BatchResult | None = None
     resumed = 0
-    for block, begin in enumerate(starts):
-        saved = store.load(block) if store is not None else None
-        if saved is not None:
-            parts.append(saved)
-            resumed += 1
-            continue
-        result = fit(problems.take(slice(begin, begin + block_problems)))
-        first = first or result
-        arrays = {name: np.asarray(getattr(result, name)) for name in FIELDS}
-        if store is not None:
-            store.save(block, arrays)
-        parts.append(arrays)
-        if report is not None:
-            report(f"block {block + 1} of {len(starts)} done ({min(begin + block_problems, total):,} of {total:,})")
+    try:
+        for block, begin in enumerate(starts):
+            end = min(begin + block_problems, total)
+            arrays = store.load(block) if store is not None else None
+            if arrays is not None:
+                resumed += 1
+            else:
+                result = fit(problems.take(slice(begin, end)))
+                first = first or result
+                arrays = {name: np.asarray(getattr(result, name)) for name in FIELDS}
+                arrays.update({name: np.asarray(result.statistics[name]) for name in COUNTS})
+                if store is not None:
+                    store.save(block, arrays)
+                if report is not None:
+                    report(f"block {block + 1} of {len(starts)} done ({end:,} of {total:,})")
+            if not joined:  # the whole batch's arrays, filled block by block
+                joined = {name: np.empty((total, *arrays[name].shape[1:]), arrays[name].dtype) for name in FIELDS}
+            for name in FIELDS:
+                joined[name][begin:end] = arrays[name]
+            for name in COUNTS:
+                added[name] += int(arrays[name])
+            if bar is not None:
+                bar.update(end - begin)
+    finally:
+        if bar is not None:
+            bar.close()
     if first is None:  # every block came from the checkpoint: one small fit gives the model and names
         first = fit(problems.take(slice(0, 1)))
-    joined = {name: np.concatenate([part[name] for part in parts]) for name in FIELDS}
     statistics = dict(first.statistics)
     statistics.update(
         n_problems=total,
@@ -165,6 +192,7 @@ def fit_in_blocks(
         steps_median=float(np.median(joined["steps"])),
         steps_max=int(np.max(joined["steps"])),
         held_at_bound=int(np.sum(joined["status"] == AT_BOUND)),
+        **added,
     )
     if store is not None:
         statistics["checkpoint"] = str(store.folder)

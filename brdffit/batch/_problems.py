@@ -57,6 +57,17 @@ class Problems:
             self.n_values[index],
         )
 
+    def digest(self) -> str:
+        """SHA-256 of every array (the data a checkpoint of these problems belongs to)."""
+        import hashlib
+
+        digest = hashlib.sha256()
+        for name in ("wi", "wo", "y", "factor", "offset", "slope", "n_values"):
+            array = np.ascontiguousarray(getattr(self, name))
+            digest.update(f"{name}{array.shape}{array.dtype}".encode())
+            digest.update(memoryview(array).cast("B"))
+        return digest.hexdigest()
+
     def as_args(self):
         return (self.wi, self.wo, self.y, self.factor, self.offset, self.slope)
 

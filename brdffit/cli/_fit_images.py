@@ -49,7 +49,7 @@ def add_parser(commands, config_defaults=None) -> None:
         type=int,
         default=None,
         metavar="TEXELS",
-        help="texels per saved block with --checkpoint (default 65536)",
+        help="texels fitted (and, with --checkpoint, saved) at a time; memory follows it (default 65536)",
     )
     images.add_argument("--force", action="store_true", help="replace an existing maps folder")
     images.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -60,52 +60,49 @@ def run(args) -> int:
     import numpy as np
 
     from ..batch import DEFAULT_BLOCK_PROBLEMS, NO_DATA, NOT_CONVERGED, fit_batch, fit_in_blocks
-    from ..svbrdf import load_stack, read_stack, stack_problems, write_maps
+    from ..svbrdf import StackTexels, load_stack, write_maps
 
     out = Path(args.out)
     if out.exists() and not args.force:
         raise ValueError(f"{out}: already exists (use --force to replace it)")
+    if args.resume and not args.checkpoint:
+        raise ValueError("--resume needs --checkpoint DIR (the folder of the run to continue)")
+    if args.block is not None and args.block < 1:
+        raise ValueError(f"--block must be ≥ 1 texel, not {args.block}")
     stack = load_stack(args.stack)
     if out.resolve() == stack.path.parent.resolve() or any(out.resolve() == f.parent for f in stack.files):
         raise ValueError(f"{out}: refusing to write the maps into the folder of the input images")
-    images, channels = read_stack(stack)
-    n_images, height, width, _ = images.shape
-    problems = stack_problems(stack, images, loss=args.loss)
     options = key_values(args.option, "--option", str)
-    if not args.quiet:
-        print(
-            f"{stack.path}: {n_images} images of {width}×{height} texels, {channels} channel(s); fitting "
-            f"{args.model} to {width * height:,} texels (loss {problems.loss})",
-            file=sys.stderr,
-        )
     settings = dict(
         fix=key_values(args.fix, "--fix"),
         chunk_size=args.chunk,
         options={k: option_value(v) for k, v in options.items()},
     )
-    if args.resume and not args.checkpoint:
-        raise ValueError("--resume needs --checkpoint DIR (the folder of the run to continue)")
-    if args.block is not None and not args.checkpoint:
-        raise ValueError("--block sets the blocks that --checkpoint saves: give --checkpoint DIR too")
-    if args.checkpoint:
-        fingerprint = dict(model=args.model, loss=problems.loss, **settings, width=width, height=height)
+    # the texels are read and fitted a block at a time: only a block's rows and problems are held
+    with StackTexels(stack, loss=args.loss) as texels:
+        height, width = texels.height, texels.width
+        if not args.quiet:
+            print(
+                f"{stack.path}: {len(stack.files)} images of {width}×{height} texels, {texels.channels} "
+                f"channel(s); fitting {args.model} to {width * height:,} texels (loss {texels.loss})",
+                file=sys.stderr,
+            )
+        fingerprint = dict(model=args.model, loss=texels.loss, **settings, width=width, height=height)
         result = fit_in_blocks(
-            problems,
+            texels,
             lambda block: fit_batch(block, args.model, progress=False, **settings),
             block_problems=args.block or DEFAULT_BLOCK_PROBLEMS,
             checkpoint=args.checkpoint,
             resume=args.resume,
             fingerprint=fingerprint,
-            report=None if args.quiet else lambda line: print(line, file=sys.stderr, flush=True),
+            progress=not args.quiet,
         )
-        if result.statistics["resumed_blocks"] and not args.quiet:
-            print(
-                f"resumed: {result.statistics['resumed_blocks']} of {result.statistics['blocks']} blocks "
-                f"from {args.checkpoint}",
-                file=sys.stderr,
-            )
-    else:
-        result = fit_batch(problems, args.model, progress=not args.quiet, **settings)
+    if result.statistics["resumed_blocks"] and not args.quiet:
+        print(
+            f"resumed: {result.statistics['resumed_blocks']} of {result.statistics['blocks']} blocks "
+            f"from {args.checkpoint}",
+            file=sys.stderr,
+        )
     write_maps(out, result, height, width, source=str(stack.path), overwrite=args.force)
     print(result.summary())
     print(f"wrote {out}/params.exr, {out}/maps.json and {out}/previews/")

@@ -3,7 +3,9 @@
 The stage after batched fitting for a flat sample photographed under several
 lights.  Modules:
 
-* ``_stack.py``: the stack's TOML description, per-texel geometry, images as ``brdffit.Problems``;
+* ``_stack.py``: the stack's TOML description, per-texel geometry, images (whole or by rows) as
+  ``brdffit.Problems``;
+* ``_texels.py``: ``StackTexels``, a stack's texels as problems built a block of rows at a time;
 * ``_maps.py``: parameter maps (multi-channel EXR, PNG previews, ``maps.json``);
 * ``_render.py``: a fitted BRDF on a sphere, or a parameter map, under a directional light.
 """
@@ -19,7 +21,18 @@ from ._render import (
     tone_map,
     write_render,
 )
-from ._stack import Emitter, Stack, load_stack, read_image, read_stack, stack_geometry, stack_problems, texel_positions
+from ._stack import (
+    Emitter,
+    Stack,
+    StackImages,
+    load_stack,
+    read_image,
+    read_stack,
+    stack_geometry,
+    stack_problems,
+    texel_positions,
+)
+from ._texels import StackTexels
 
 __all__ = [
     "MAPS_FILE",
@@ -40,6 +53,8 @@ __all__ = [
     "write_render",
     "Emitter",
     "Stack",
+    "StackImages",
+    "StackTexels",
     "load_stack",
     "read_image",
     "read_stack",

@@ -56,19 +56,40 @@ def read_exr(path) -> dict[str, np.ndarray]:
 
 
 def result_planes(result: BatchResult, height: int, width: int) -> dict[str, np.ndarray]:
-    """Parameter, standard-error, status and reduced-χ² planes of a texel fit."""
+    """Parameter, standard-error, status and reduced-χ² planes of a texel fit, as the EXR's float32."""
+
+    def plane(values) -> np.ndarray:  # float32 at once: a 4096² float64 copy per plane would be 134 MB
+        return np.asarray(values, np.float32).reshape(height, width)
+
     planes = {}
     for k, name in enumerate(result.names):
-        planes[name] = result.values[:, k].reshape(height, width)
+        planes[name] = plane(result.values[:, k])
     for k, name in enumerate(result.names):
-        planes[f"{name}.stderr"] = result.stderr[:, k].reshape(height, width)
-    planes["status"] = result.status.reshape(height, width).astype(float)
-    planes["reduced_chi2"] = result.reduced_chi2.reshape(height, width)
+        planes[f"{name}.stderr"] = plane(result.stderr[:, k])
+    planes["status"] = plane(result.status)
+    planes["reduced_chi2"] = plane(result.reduced_chi2)
     return planes
 
 
+PREVIEW_TEXELS = 1024
+
+
+def preview_plane(plane: np.ndarray, texels: int = PREVIEW_TEXELS) -> np.ndarray:
+    """``plane`` with every k-th row and column, k the smallest step that fits ``texels`` on each side.
+
+    A preview is a few hundred pixels wide, so a 4096² map is drawn from
+    every 4th texel: matplotlib then resamples 1 M values, not 16 M.
+    """
+    step = max(1, -(-max(plane.shape) // texels))
+    return plane[::step, ::step]
+
+
 def write_previews(folder: Path, planes: dict[str, np.ndarray], names: tuple[str, ...]) -> list[Path]:
-    """PNG previews: one colour-mapped panel per parameter and its stderr, and the status map."""
+    """PNG previews: one colour-mapped panel per parameter and its stderr, and the status map.
+
+    Maps larger than ``PREVIEW_TEXELS`` on a side are drawn from a regular
+    subset of their texels (``preview_plane``); the EXR keeps every texel.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -79,7 +100,9 @@ def write_previews(folder: Path, planes: dict[str, np.ndarray], names: tuple[str
         figure, axes = plt.subplots(
             1, 2 if name != "status" else 1, figsize=(9 if name != "status" else 4.5, 4), squeeze=False
         )
-        panels = [(name, planes[name])] + ([(f"{name} stderr", planes[f"{name}.stderr"])] if name != "status" else [])
+        panels = [(name, preview_plane(planes[name]))] + (
+            [(f"{name} stderr", preview_plane(planes[f"{name}.stderr"]))] if name != "status" else []
+        )
         for axis, (title, plane) in zip(axes[0], panels):
             finite = plane[np.isfinite(plane)]
             low, high = np.quantile(finite, [0.01, 0.99]) if finite.size else (0, 1)

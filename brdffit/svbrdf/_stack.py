@@ -57,7 +57,7 @@ class Emitter:
 
 @dataclass(frozen=True)
 class Stack:
-    """A parsed stack description (the images are read by ``read_stack``)."""
+    """A parsed stack description (the images are read by ``read_stack``, or by rows with ``StackImages``)."""
 
     path: Path
     width: float
@@ -146,17 +146,18 @@ def load_stack(path) -> Stack:
     return Stack(path, width, camera, tuple(files), tuple(lights), noise)
 
 
-def texel_positions(height: int, width_px: int, width: float) -> np.ndarray:
-    """(H, W, 3) texel centres on the sample plane z = 0 (see the module docstring)."""
+def texel_positions(height: int, width_px: int, width: float, rows: tuple[int, int] | None = None) -> np.ndarray:
+    """(H, W, 3) texel centres on the sample plane z = 0 (see the module docstring); ``rows``: [begin, end) only."""
+    begin, end = (0, height) if rows is None else rows
     extent_y = width * height / width_px
     x = ((np.arange(width_px) + 0.5) / width_px - 0.5) * width
-    y = (0.5 - (np.arange(height) + 0.5) / height) * extent_y
+    y = (0.5 - (np.arange(begin, end) + 0.5) / height) * extent_y
     xx, yy = np.meshgrid(x, y)
     return np.stack([xx, yy, np.zeros_like(xx)], axis=-1)
 
 
-def read_image(path) -> np.ndarray:
-    """An image as float32 (H, W, C) through OpenImageIO; a clear error if it cannot be read."""
+def _open_image(path):
+    """An OpenImageIO input for ``path``, or a ``ValueError`` naming the file."""
     import OpenImageIO as oiio
 
     path = Path(path)
@@ -165,41 +166,119 @@ def read_image(path) -> np.ndarray:
     source = oiio.ImageInput.open(str(path))
     if source is None:
         raise ValueError(f"{path}: cannot read the image: {oiio.geterror().strip() or 'unknown format'}")
-    try:
-        pixels = source.read_image(oiio.FLOAT)
-    finally:
-        source.close()
+    return source
+
+
+def _as_planes(pixels, path, what: str) -> np.ndarray:
+    """OpenImageIO's pixels as float32 (rows, W, C), or a ``ValueError`` when the read failed."""
+    import OpenImageIO as oiio
+
     if pixels is None:
-        raise ValueError(f"{path}: cannot read the pixels: {oiio.geterror().strip()}")
+        raise ValueError(f"{path}: cannot read the pixels{what}: {oiio.geterror().strip()}")
     pixels = np.asarray(pixels, np.float32)
     return pixels[..., None] if pixels.ndim == 2 else pixels
 
 
+def read_image(path) -> np.ndarray:
+    """An image as float32 (H, W, C) through OpenImageIO; a clear error if it cannot be read."""
+    import OpenImageIO as oiio
+
+    source = _open_image(path)
+    try:
+        pixels = source.read_image(oiio.FLOAT)
+    finally:
+        source.close()
+    return _as_planes(pixels, path, "")
+
+
+class StackImages:
+    """The images of a stack, open for reading a range of rows at a time (a context manager).
+
+    Only each file's header is read on opening: sizes and channels are checked
+    there, so a stack of any size is described without holding its pixels.
+    ``rows(begin, end)`` reads scanlines [begin, end) of every image through
+    OpenImageIO (tiled files are read by the tiles those rows cross).  The
+    files stay open between calls, so formats that decode from the top (PNG,
+    HDR) are read once when the rows are asked for in order.
+    """
+
+    def __init__(self, stack: Stack):
+        self.stack = stack
+        self._inputs: list = []
+        shape = None
+        try:
+            for file in stack.files:
+                source = _open_image(file)
+                self._inputs.append(source)
+                spec = source.spec()
+                channels = spec.nchannels
+                kept = channels - 1 if channels in (2, 4) else channels  # RGBA / YA: drop alpha
+                if kept not in (1, 3):
+                    raise ValueError(f"{file}: {channels} channels; brdffit fits 1 (grey) or 3 (RGB)")
+                here = (spec.height, spec.width, kept)
+                if shape is None:
+                    shape = here
+                elif here != shape:
+                    raise ValueError(
+                        f"{file}: {here[1]}×{here[0]} with {here[2]} channel(s), but {stack.files[0].name} is "
+                        f"{shape[1]}×{shape[0]} with {shape[2]}: all images of a stack need the same size and "
+                        "channels"
+                    )
+        except BaseException:
+            self.close()
+            raise
+        self.height, self.width, self.channels = shape
+
+    def rows(self, begin: int, end: int) -> np.ndarray:
+        """(n_images, end − begin, W, C) float32 radiance of rows [begin, end)."""
+        import OpenImageIO as oiio
+
+        if not 0 <= begin < end <= self.height:
+            raise ValueError(f"rows [{begin}, {end}) are outside the images' {self.height} rows")
+        planes = []
+        for file, source in zip(self.stack.files, self._inputs):
+            spec = source.spec()  # rows count from the data window's top (spec.y), as OpenImageIO's do
+            if spec.tile_width:  # tiled: whole tiles only, then the rows asked for
+                first = begin // spec.tile_height * spec.tile_height
+                last = min(-(-end // spec.tile_height) * spec.tile_height, spec.height)
+                pixels = source.read_tiles(
+                    0, 0, spec.x, spec.x + spec.width, spec.y + first, spec.y + last, spec.z, spec.z + 1,
+                    0, self.channels, oiio.FLOAT,
+                )  # fmt: skip
+                pixels = None if pixels is None else np.asarray(pixels)[begin - first : end - first]
+            else:
+                pixels = source.read_scanlines(0, 0, spec.y + begin, spec.y + end, spec.z, 0, self.channels, oiio.FLOAT)
+            if pixels is None:
+                message = source.geterror().strip() or oiio.geterror().strip() or "the file ends early"
+                raise ValueError(f"{file}: cannot read the pixels of rows {begin}–{end - 1}: {message}")
+            planes.append(_as_planes(pixels, file, "").reshape(end - begin, self.width, -1))
+        return np.stack(planes)
+
+    def close(self) -> None:
+        for source in self._inputs:
+            source.close()
+        self._inputs = []
+
+    def __enter__(self) -> StackImages:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def read_stack(stack: Stack) -> tuple[np.ndarray, int]:
     """(n_images, H, W, C) radiance, C = 1 or 3 (an alpha channel is dropped); checks sizes and channels."""
-    images, shape = [], None
-    for file in stack.files:
-        pixels = read_image(file)
-        channels = pixels.shape[-1]
-        if channels == 4 or channels == 2:  # RGBA / YA: drop alpha
-            pixels = pixels[..., : channels - 1]
-        if pixels.shape[-1] not in (1, 3):
-            raise ValueError(f"{file}: {channels} channels; brdffit fits 1 (grey) or 3 (RGB)")
-        if shape is None:
-            shape = pixels.shape
-        elif pixels.shape != shape:
-            raise ValueError(
-                f"{file}: {pixels.shape[1]}×{pixels.shape[0]} with {pixels.shape[2]} channel(s), but "
-                f"{stack.files[0].name} is {shape[1]}×{shape[0]} with {shape[2]}: all images of a "
-                "stack need the same size and channels"
-            )
-        images.append(pixels)
-    return np.stack(images), shape[-1]
+    with StackImages(stack) as images:
+        return images.rows(0, images.height), images.channels
 
 
-def stack_geometry(stack: Stack, height: int, width_px: int):
-    """Per texel and image: ωi, ωo (H·W, n, 3) and the irradiance E (H·W, n)."""
-    points = texel_positions(height, width_px, stack.width).reshape(-1, 3)
+def stack_geometry(stack: Stack, height: int, width_px: int, rows: tuple[int, int] | None = None):
+    """Per texel and image: ωi, ωo (H·W, n, 3) and the irradiance E (H·W, n); ``rows``: [begin, end) only.
+
+    The sample lies in z = 0, so whether a light or the camera is above a
+    texel's horizon is the same for every texel: checking any rows checks all.
+    """
+    points = texel_positions(height, width_px, stack.width, rows).reshape(-1, 3)
     wo, _ = stack.camera.towards(points)
     if np.any(wo[:, 2] <= 0):
         raise ValueError(f"{stack.path}: the camera is below the sample's horizon at some texels")
@@ -216,11 +295,19 @@ def stack_geometry(stack: Stack, height: int, width_px: int):
     return wi, np.broadcast_to(wo[:, None, :], wi.shape).copy(), np.stack(irradiance, axis=1)
 
 
-def stack_problems(stack: Stack, images: np.ndarray, loss: str | None = None) -> Problems:
-    """One least-squares problem per texel: its BRDF samples f = L / (E cos θi) under every light."""
-    n_images, height, width_px, channels = images.shape
-    wi, wo, irradiance = stack_geometry(stack, height, width_px)
-    radiance = np.moveaxis(images.reshape(n_images, height * width_px, channels), 0, 1).astype(float)
+def stack_problems(
+    stack: Stack, images: np.ndarray, loss: str | None = None, *, first_row: int = 0, height: int | None = None
+) -> Problems:
+    """One least-squares problem per texel: its BRDF samples f = L / (E cos θi) under every light.
+
+    ``images`` (n, R, W, C) are the whole images, or rows [first_row,
+    first_row + R) of images ``height`` rows tall (as ``StackImages.rows``
+    reads them).
+    """
+    n_images, rows, width_px, channels = images.shape
+    height = rows if height is None else height
+    wi, wo, irradiance = stack_geometry(stack, height, width_px, (first_row, first_row + rows))
+    radiance = np.moveaxis(images.reshape(n_images, rows * width_px, channels), 0, 1).astype(float)
     cos_i = wi[..., 2]
     lit = cos_i > 1e-6
     brdf = radiance / np.where(lit, irradiance * cos_i, 1.0)[..., None]
