@@ -99,6 +99,7 @@ nav:
       - Posterior: api/posterior.md
       - Planning: api/planning.md
       - Batches: api/batch.md
+      - Image stacks: api/svbrdf.md
       - Geometry and conventions: api/geometry.md
       - Real materials: api/datasets.md
       - Export: api/export.md
