@@ -56,11 +56,8 @@ def evaluate_draws(model: Model, draws: Mapping[str, np.ndarray], theta_i, phi_i
     default, and a mixture's last weight, left out, is 1 − (the others).
     """
     count = len(next(iter(draws.values())))
-    values = {
-        n: np.broadcast_to(np.asarray(draws.get(n, d), np.float64), (count,)) for n, d in model.defaults().items()
-    }
-    if model.is_mixture and f"w_{len(model.lobes) - 1}" not in draws:
-        values[f"w_{len(model.lobes) - 1}"] = 1.0 - sum(values[f"w_{k}"] for k in range(len(model.lobes) - 1))
+    given = model.with_last_weight({n: np.asarray(v, np.float64) for n, v in draws.items()})
+    values = {n: np.broadcast_to(np.asarray(given.get(n, d)), (count,)) for n, d in model.defaults().items()}
     wi, wo = directions_from_degrees(*np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o))
     return np.asarray(_brdf_over_draws(model, {k: jnp.asarray(v) for k, v in values.items()}, wi, wo))
 

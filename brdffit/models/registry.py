@@ -14,6 +14,7 @@ import math
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from .._channels import channel_labels, checked_wavelengths
 from ..params import ParamSpec
@@ -286,6 +287,19 @@ class Model:
             total = sum(values[f"w_{k}"] for k in range(len(self.lobes)))
             if abs(total - 1.0) > 1e-9:
                 raise ValueError(f"mixture weights of {self.name} sum to {total:g}, not 1")
+        return values
+
+    def with_last_weight(self, params: Mapping[str, Any]) -> dict[str, Any]:
+        """``params`` with a mixture's last weight, w_{L−1} = 1 − Σ w_k, when it is left out and the others given.
+
+        Numbers or arrays (a column of draws, a traced value); anything else is
+        returned as it is, in a new dict.
+        """
+        values = dict(params)
+        if self.is_mixture:
+            last, others = f"w_{len(self.lobes) - 1}", [f"w_{k}" for k in range(len(self.lobes) - 1)]
+            if last not in values and all(w in values for w in others):
+                values[last] = 1.0 - sum(values[w] for w in others)
         return values
 
     def complete(self, params: Mapping[str, float]) -> dict[str, float]:

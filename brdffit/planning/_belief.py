@@ -42,11 +42,7 @@ def assemble(model: Model, free, fixed: Mapping, theta) -> dict:
     """The model's parameters: ``fixed``, the free ones from ``theta``, and a mixture's last weight derived."""
     params = dict(fixed)
     params.update({name: theta[k] for k, name in enumerate(free)})
-    if model.is_mixture:
-        last = f"w_{len(model.lobes) - 1}"
-        if last not in params:
-            params[last] = 1.0 - sum(params[f"w_{k}"] for k in range(len(model.lobes) - 1))
-    return params
+    return model.with_last_weight(params)
 
     def stderr(self) -> dict[str, float]:
         return {name: float(np.sqrt(self.covariance[k, k])) for k, name in enumerate(self.free)}

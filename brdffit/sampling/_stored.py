@@ -35,9 +35,7 @@ class StoredPosterior:
         """Draw ``index`` as the model's parameters (fixed ones and the derived weight included)."""
         params = dict(self.fixed)
         params.update({name: float(v) for name, v in zip(self.names, self.samples[index]) if name != "ln_sigma"})
-        if self.model.is_mixture and all(f"w_{k}" in params for k in range(len(self.model.lobes) - 1)):
-            last = f"w_{len(self.model.lobes) - 1}"
-            params.setdefault(last, 1.0 - sum(params[f"w_{k}"] for k in range(len(self.model.lobes) - 1)))
+        params = self.model.with_last_weight(params)
         return {name: params[name] for name in self.model.param_names}
 
     def draws(self, count: int, seed: int = 0) -> list[dict[str, float]]:
@@ -53,9 +51,8 @@ class StoredPosterior:
         params.update({k: float(v) for k, v in values.items() if k != "ln_sigma"})
         if self.model.is_mixture:
             weights = [f"w_{k}" for k in range(len(self.model.lobes))]
-            known = [w for w in weights if w in params]
-            if len(known) == len(weights) - 1:
-                params[weights[-1]] = max(0.0, 1.0 - sum(params[w] for w in known))
+            params = self.model.with_last_weight(params)
+            params[weights[-1]] = max(0.0, params[weights[-1]])  # medians' weights may sum past 1
             total = sum(params[w] for w in weights)
             params.update({w: params[w] / total for w in weights})
         return {name: params[name] for name in self.model.param_names}

@@ -118,3 +118,15 @@ def test_conversions():
     assert brdffit.brdf_to_brdf_cos(rgb, [0.0, 60.0]).shape == (2, 3)
     with pytest.raises(ValueError, match="90"):
         brdffit.brdf_cos_to_brdf(f, 90.0)
+
+
+def test_a_mixtures_last_weight_is_derived_only_when_left_out():
+    mixture = brdffit.models.get("beckmann+ggx+beckmann")
+    derived = mixture.with_last_weight({"w_0": 0.2, "w_1": 0.5, "kd": 0.1})
+    assert derived["w_2"] == pytest.approx(0.3) and derived["kd"] == 0.1
+    columns = mixture.with_last_weight({"w_0": np.array([0.1, 0.4]), "w_1": np.array([0.2, 0.1])})
+    np.testing.assert_allclose(columns["w_2"], [0.7, 0.5])
+    given = {"w_0": 0.2, "w_1": 0.5, "w_2": 0.25}
+    assert mixture.with_last_weight(given) == given and mixture.with_last_weight(given) is not given
+    assert "w_2" not in mixture.with_last_weight({"w_0": 0.2})  # not every other weight: nothing derived
+    assert brdffit.models.get("ggx").with_last_weight({"alpha": 0.1}) == {"alpha": 0.1}
