@@ -1,14 +1,15 @@
 """Posterior roughness intervals of the 100 MERL materials (NBRDF stand-ins): Cook–Torrance and GGX + diffuse.
 
     python benchmarks/merl_intervals.py [--materials N | --only a,b,c] [--out docs/real_materials]
-                                        [--steps auto] [--seed 0] [--jobs 2]
+                                        [--steps auto] [--seed 0] [--jobs 2] [--report-only]
 
 Each material's NBRDF is measured over the design below without added noise,
 and each model's posterior sampled with ``brdffit.posterior`` (lognormal
 likelihood, its scale sampled; see ``brdffit/datasets/intervals.py`` for what
 the intervals mean).  Writes ``OUT/intervals.csv`` after every material (a
 stopped run continues where it stopped: rerun the same command) and, at the
-end, the forest plot ``OUT/intervals.png``.  The whole table is hours of
+end, the forest plot ``OUT/intervals.png`` and the page ``OUT/intervals.md``
+(generated from the CSV).  The whole table is hours of
 sampling on two cores; a three-material version runs in the tests.
 """
 
@@ -58,10 +59,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--materials", type=int, default=None, help="the first N MERL materials (default all 100)")
     parser.add_argument("--only", default=None, help="comma-separated MERL material names")
-    parser.add_argument("--out", default="docs/real_materials", help="folder for intervals.csv and intervals.png")
+    parser.add_argument("--out", default="docs/real_materials", help="folder for intervals.csv, .png and .md")
     parser.add_argument("--steps", default="auto", help="posterior steps (default auto)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1, help="materials sampled at once, a process each (default 1)")
+    parser.add_argument(
+        "--report-only", action="store_true", help="write the plot and the page from OUT/intervals.csv; sample nothing"
+    )
     args = parser.parse_args(argv)
     merl = [n.split("/", 1)[1] for n in names() if n.startswith("merl/")]
     materials = args.only.split(",") if args.only else merl[: args.materials]
@@ -73,16 +77,31 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    rows = intervals.run(
-        materials, measure_material, out / "intervals.csv", steps=steps, seed=args.seed, jobs=args.jobs,
+    if args.report_only and not (out / "intervals.csv").exists():
+        print(f"merl_intervals: {out / 'intervals.csv'}: no table to report", file=sys.stderr)
+        return 2
+    intervals.run(
+        [] if args.report_only else materials,
+        measure_material,
+        out / "intervals.csv",
+        steps=steps,
+        seed=args.seed,
+        jobs=args.jobs,
         header=header(steps),
         say=lambda line: print(line, flush=True),
-    )  # fmt: skip
+    )
+    rows = intervals.read_rows(out / "intervals.csv")  # the plot and the page show what the CSV holds
     intervals.plot_forest(rows, out / "intervals.png")
+    design = (
+        f"a MERL-like (θh, θd, φd) grid {'×'.join(map(str, DESIGN))} (θh dense near the highlight, a golden-angle "
+        f"φh), θi and θo ≤ 80°: {len(angles()[0])} RGB samples of the stand-in, no added noise."
+    )
+    command = "python benchmarks/merl_intervals.py --jobs 2" + (f" --steps {steps}" if steps != "auto" else "")
+    intervals.write_page(rows, out / "intervals.md", design=design, command=command, total=len(materials))
     pairs = {(r["material"], r["model"]): r["converged"] for r in rows}
     print(
         f"{len({m for m, _ in pairs})} materials, {len(pairs)} posteriors, {sum(pairs.values())} converged; "
-        f"{time.perf_counter() - started:.0f} s; wrote {out / 'intervals.csv'} and {out / 'intervals.png'}"
+        f"{time.perf_counter() - started:.0f} s; wrote intervals.csv, intervals.png and intervals.md in {out}"
     )
     return 0
 

@@ -131,7 +131,7 @@ def fit_in_blocks(
     run with ``resume=True`` fits only the blocks not yet saved.  ``fingerprint``
     names the settings a resumed run must share (the problems' digest is added).
     ``report`` receives a line per block; ``progress=True`` shows a progress bar
-    over the problems instead.
+    over the problems.
     """
     block_problems = int(block_problems)
     if block_problems < 1:
@@ -164,7 +164,7 @@ def fit_in_blocks(
                 result = fit(problems.take(slice(begin, end)))
                 first = first or result
                 arrays = {name: np.asarray(getattr(result, name)) for name in FIELDS}
-                arrays.update({name: np.asarray(result.statistics[name]) for name in COUNTS})
+                arrays.update({name: np.asarray(result.statistics.get(name, 0)) for name in COUNTS})
                 if store is not None:
                     store.save(block, arrays)
                 if report is not None:

@@ -230,3 +230,98 @@ def plot_forest(rows: Sequence[dict], path, parameters: Mapping[str, str] | None
     with atomic_write(Path(path), "wb", overwrite=True) as stream:
         stream.write(buffer.getvalue())
     return Path(path)
+
+
+def _interval(row: dict) -> str:
+    return f"{row['median']:.4g} [{row['q16']:.4g}, {row['q84']:.4g}] [{row['q2.5']:.4g}, {row['q97.5']:.4g}]"
+
+
+def write_page(rows: Sequence[dict], path, *, design: str, command: str, total: int | None = None) -> Path:
+    """The Markdown page of the table: what the intervals mean, a summary, the forest plot, every row.
+
+    Generated from ``rows`` (the CSV), so its figures are the table's.  ``total``
+    is the number of materials asked for, when the table is not yet complete.
+    """
+    from ..io._atomic import atomic_write
+
+    materials = list(dict.fromkeys(r["material"] for r in rows))
+    pairs = {(r["material"], r["model"]): r for r in rows}
+    lines = [
+        "<!-- GENERATED FILE: written by benchmarks/merl_intervals.py from intervals.csv; rerun it, do not edit. -->",
+        "",
+        "# MERL roughness with credible intervals",
+        "",
+        "The posterior roughness of every MERL material under two models, with 68 % and 95 % credible "
+        "intervals: RGB Cook–Torrance + diffuse (σ, and its Fresnel f0) and RGB GGX + diffuse (α). The "
+        "published tables (Ngan 2005, Löw 2012, Bagher 2012) give point estimates only.",
+        "",
+        "**What an interval means.** It is the uncertainty of the parameter *given* three things: the "
+        "NBRDF stand-in of the material (a neural fit of the MERL scan, not the scan), the design below, "
+        "and a lognormal likelihood whose scale is sampled. That scale, the misfit scale in the table, "
+        "absorbs how far one lobe is from the material, so an interval is as wide as the model's misfit "
+        "makes it. It is **not** the measurement error of the original MERL scans, which the stand-in "
+        "does not carry, and another design (other angles, weights) can move the roughness itself by more "
+        "than these intervals: compare the Cook–Torrance σ here with the Ngan-table fits on the "
+        "[comparison page](comparison.md), made on a denser grid.",
+        "",
+        f"- **Design:** {design}",
+        "- **Likelihood and priors:** lognormal, its scale `ln_sigma` sampled; brdffit's default priors; "
+        "32 walkers; "
+        '`steps="auto"` (blocks of 500 steps until the chain after burn-in is 75 τ long with R̂ ≤ 1.01, '
+        "at most 30,000 steps).",
+        f"- **Command:** `{command}` (resumable: rerun it to continue a stopped run). The rows are in "
+        "[`intervals.csv`](intervals.csv).",
+        "",
+        "## Summary",
+        "",
+    ]
+    count = len(materials)
+    done = f"{count} materials" + (f" of {total} (the run is not finished)" if total and count < total else "")
+    converged = sum(r["converged"] for r in pairs.values())
+    lines.append(f"{done}; {len(pairs)} posteriors, {converged} converged (the others are flagged below).")
+    lines.append("")
+    heads = ("model", "parameter", "posteriors", "converged", "median τ", "max R̂", "median 95 % width ÷ median")
+    lines.append("| " + " | ".join(heads + ("median misfit scale",)) + " |")
+    lines.append("|---|---|---|---|---|---|---|---|")
+    for model, parameters in MODELS.items():
+        for name in parameters:
+            chosen = [r for r in rows if r["model"] == model and r["parameter"] == name]
+            if not chosen:
+                continue
+            width = np.median([(r["q97.5"] - r["q2.5"]) / r["median"] for r in chosen])
+            lines.append(
+                f"| {LABELS[model]} | {name} | {len(chosen)} | {sum(r['converged'] for r in chosen)} | "
+                f"{np.median([r['tau_max'] for r in chosen]):.0f} | {max(r['rhat_max'] for r in chosen):.3f} | "
+                f"{width:.3f} | {np.median([r['misfit_scale'] for r in chosen]):.2f} |"
+            )
+    lines += [
+        "",
+        "The misfit scale s = exp(median `ln_sigma`) is the likelihood's spread of ln f about the model: "
+        "the model is typically off by a factor of about eˢ (s = 0.5: 1.65).",
+        "",
+        "![Posterior roughness of the MERL materials, sorted by the median, with 68 % (thick) and 95 % "
+        "(thin) intervals](intervals.png)",
+        "",
+        "## Every material",
+        "",
+        "Each cell: posterior median [68 %] [95 %].",
+        "",
+        "| material | Cook–Torrance σ | Cook–Torrance f0 | GGX α | max τ | max R̂ | converged |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for material in materials:
+        cells = []
+        for model, name in (("cook_torrance", "sigma"), ("cook_torrance", "f0"), ("ggx", "alpha")):
+            row = next(
+                (r for r in rows if (r["material"], r["model"], r["parameter"]) == (material, model, name)), None
+            )
+            cells.append(_interval(row) if row else "—")
+        mine = [r for key, r in pairs.items() if key[0] == material]
+        flags = ", ".join(f"{r['model']}: {'yes' if r['converged'] else 'no'}" for r in mine)
+        lines.append(
+            f"| {material} | {' | '.join(cells)} | {max(r['tau_max'] for r in mine):.0f} | "
+            f"{max(r['rhat_max'] for r in mine):.3f} | {flags} |"
+        )
+    with atomic_write(Path(path), "w", overwrite=True) as stream:
+        stream.write("\n".join(lines) + "\n")
+    return Path(path)

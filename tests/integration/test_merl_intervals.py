@@ -47,6 +47,10 @@ def test_every_material_and_model_has_ordered_intervals(table):
     text = (table / "intervals.csv").read_text()
     assert text.startswith("# Posterior intervals") and "not the MERL scans' measurement error" in text
     assert (table / "intervals.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (table / "intervals.md").read_text()
+    assert "3 materials; 6 posteriors, 0 converged" in page and "**not** the measurement error" in page
+    for r in rows:  # every row's interval is on the page, as the CSV has it
+        assert f"| {r['material']} |" in page and f"{r['median']:.4g} [{r['q16']:.4g}, {r['q84']:.4g}]" in page
 
 
 def test_roughness_intervals_agree_with_the_lm_laplace_errors(table):
@@ -65,6 +69,11 @@ def test_a_rerun_keeps_the_table_and_samples_nothing(script, table, capsys):
     out = capsys.readouterr().out
     assert "/3 " not in out and "3 materials, 6 posteriors" in out
     assert (table / "intervals.csv").read_bytes() == before
+    page = (table / "intervals.md").read_text()
+    (table / "intervals.md").unlink()
+    assert script.main(["--only", ",".join(MATERIALS), "--steps", "200", "--report-only", "--out", str(table)]) == 0
+    assert (table / "intervals.md").read_text() == page and (table / "intervals.csv").read_bytes() == before
+    assert script.main(["--report-only", "--out", str(table / "empty")]) == 2
 
 
 def test_unknown_materials_are_refused(script, tmp_path, capsys):

@@ -90,18 +90,21 @@ def test_the_digest_follows_the_data_and_takes_only_slices(tmp_path):
         assert texels.digest() != before
 
 
-def test_a_blocked_fit_equals_the_whole_batch(tmp_path):
-    """``fit_in_blocks`` over ``StackTexels`` (blocks that cut rows) gives ``fit_batch``'s arrays to the bit."""
+def test_a_blocked_fit_of_texels_equals_the_same_blocks_of_the_whole_stack(tmp_path):
+    """``fit_in_blocks`` over ``StackTexels`` gives, to the bit, what it gives over the whole stack's problems.
+
+    Blocks of 25 texels in rows of 10 cut rows, and are all one shape: one compilation.
+    """
     toml = write_stack(tmp_path / "stack", size=10, lights=default_lights(6))
     stack = load_stack(toml)
-    whole = fit_batch(stack_problems(stack, read_stack(stack)[0]), "beckmann")
+    fit = lambda block: fit_batch(block, "beckmann")  # noqa: E731
+    whole = fit_in_blocks(stack_problems(stack, read_stack(stack)[0]), fit, block_problems=25)
     with StackTexels(stack) as texels:
-        blocked = fit_in_blocks(texels, lambda block: fit_batch(block, "beckmann"), block_problems=37)
-    assert blocked.statistics["blocks"] == 3 and blocked.statistics["retried"] == whole.statistics["retried"]
-    for name in ("status", "steps", "dof"):
+        blocked = fit_in_blocks(texels, fit, block_problems=25)
+    assert blocked.statistics["blocks"] == 4 and blocked.statistics["retried"] == whole.statistics["retried"]
+    for name in ("values", "stderr", "status", "steps", "chi2", "dof", "starts"):
         np.testing.assert_array_equal(getattr(blocked, name), getattr(whole, name), err_msg=name)
-    for name in ("values", "stderr", "chi2", "starts"):  # a batch's shape may change the last bits of the arithmetic
-        np.testing.assert_allclose(getattr(blocked, name), getattr(whole, name), rtol=1e-12, err_msg=name)
+    assert np.mean(blocked.status == 0) > 0.9
 
 
 def test_synthesis_in_row_blocks_equals_one_render_of_the_whole_sample():
