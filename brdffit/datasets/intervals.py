@@ -190,8 +190,11 @@ def run(
 def plot_forest(rows: Sequence[dict], path, parameters: Mapping[str, str] | None = None) -> Path:
     """A forest plot per model: materials sorted by the roughness median, 68 % (thick) and 95 % (thin) bars.
 
-    Chains that did not converge are drawn in red.  ``parameters`` maps each
-    model to the parameter drawn (default: its first parameter of interest).
+    Two panels per model, sharing the materials: the intervals on a log axis
+    (where the roughness spans decades), and the same intervals divided by
+    the median (where their widths can be compared).  Chains that did not
+    converge are drawn in red.  ``parameters`` maps each model to the
+    parameter drawn (default: its first parameter of interest).
     """
     import matplotlib
 
@@ -204,28 +207,41 @@ def plot_forest(rows: Sequence[dict], path, parameters: Mapping[str, str] | None
     parameters = dict(parameters or {m: p[0] for m, p in MODELS.items()})
     models = [m for m in parameters if any(r["model"] == m for r in rows)]
     count = max(sum(r["model"] == m and r["parameter"] == parameters[m] for r in rows) for m in models)
-    figure, axes = plt.subplots(1, len(models), figsize=(5.2 * len(models), 1.2 + 0.13 * count), squeeze=False)
-    for axis, model in zip(axes[0], models):
+    figure, axes = plt.subplots(
+        1,
+        2 * len(models),
+        figsize=(4.2 * 2 * len(models), 1.4 + 0.13 * count),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [3, 2] * len(models)},
+    )
+    for k, model in enumerate(models):
+        absolute, relative = axes[0][2 * k], axes[0][2 * k + 1]
         chosen = sorted(
             (r for r in rows if r["model"] == model and r["parameter"] == parameters[model]), key=lambda r: r["median"]
         )
         y = np.arange(len(chosen))
         colour = ["C0" if r["converged"] else "C3" for r in chosen]
-        axis.hlines(y, [r["q2.5"] for r in chosen], [r["q97.5"] for r in chosen], colors=colour, linewidth=0.8)
-        axis.hlines(y, [r["q16"] for r in chosen], [r["q84"] for r in chosen], colors=colour, linewidth=2.6)
-        axis.scatter([r["median"] for r in chosen], y, s=6, c="k", zorder=3)
-        axis.set_yticks(y, [r["material"] for r in chosen], fontsize=5 if len(chosen) > 30 else 8)
-        axis.set_xscale("log")
-        axis.xaxis.set_minor_formatter(NullFormatter())  # labelled minor ticks overlap over a decade
-        axis.set_ylim(-1, len(chosen))
-        axis.set_xlabel(f"{parameters[model]} (posterior median; 68 % and 95 % intervals)")
+        for axis, scale in ((absolute, [1.0] * len(chosen)), (relative, [r["median"] for r in chosen])):
+            low95, high95, low68, high68, middle = (
+                np.array([r[key] for r in chosen]) / scale for key in ("q2.5", "q97.5", "q16", "q84", "median")
+            )
+            axis.hlines(y, low95, high95, colors=colour, linewidth=0.9)
+            axis.hlines(y, low68, high68, colors=colour, linewidth=3.0)
+            axis.scatter(middle, y, s=3, c="k", zorder=3)
+            axis.set_ylim(-1, len(chosen))
+            axis.grid(axis="x", which="both", alpha=0.3)
+        absolute.set_yticks(y, [r["material"] for r in chosen], fontsize=5 if len(chosen) > 30 else 8)
+        relative.set_yticks(y, [])
+        absolute.set_xscale("log")
+        absolute.xaxis.set_minor_formatter(NullFormatter())  # labelled minor ticks overlap over a decade
+        absolute.set_xlabel(f"{parameters[model]}: median, 68 % and 95 % intervals")
+        relative.set_xlabel("the same ÷ the median")
         flagged = sum(not r["converged"] for r in chosen)
         title = f"{LABELS.get(model, model)}: {len(chosen)} materials"
-        axis.set_title(title + (f", {flagged} not converged (red)" if flagged else ""), fontsize=9)
-        axis.grid(axis="x", which="both", alpha=0.3)
+        absolute.set_title(title + (f", {flagged} not converged (red)" if flagged else ""), fontsize=9, loc="left")
     figure.tight_layout()
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
+    figure.savefig(buffer, format="png", dpi=100)
     plt.close(figure)
     with atomic_write(Path(path), "wb", overwrite=True) as stream:
         stream.write(buffer.getvalue())
@@ -233,7 +249,8 @@ def plot_forest(rows: Sequence[dict], path, parameters: Mapping[str, str] | None
 
 
 def _interval(row: dict) -> str:
-    return f"{row['median']:.4g} [{row['q16']:.4g}, {row['q84']:.4g}] [{row['q2.5']:.4g}, {row['q97.5']:.4g}]"
+    # "a [b]" would read as a Markdown reference link: the ranges are written lo–hi
+    return f"{row['median']:.4g} · {row['q16']:.4g}–{row['q84']:.4g} · {row['q2.5']:.4g}–{row['q97.5']:.4g}"
 
 
 def write_page(rows: Sequence[dict], path, *, design: str, command: str, total: int | None = None) -> Path:
@@ -304,7 +321,7 @@ def write_page(rows: Sequence[dict], path, *, design: str, command: str, total: 
         "",
         "## Every material",
         "",
-        "Each cell: posterior median [68 %] [95 %].",
+        "Each cell: the posterior median · its 68 % interval · its 95 % interval.",
         "",
         "| material | Cook–Torrance σ | Cook–Torrance f0 | GGX α | max τ | max R̂ | converged |",
         "|---|---|---|---|---|---|---|",

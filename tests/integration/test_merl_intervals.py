@@ -50,7 +50,7 @@ def test_every_material_and_model_has_ordered_intervals(table):
     page = (table / "intervals.md").read_text()
     assert "3 materials; 6 posteriors, 0 converged" in page and "**not** the measurement error" in page
     for r in rows:  # every row's interval is on the page, as the CSV has it
-        assert f"| {r['material']} |" in page and f"{r['median']:.4g} [{r['q16']:.4g}, {r['q84']:.4g}]" in page
+        assert f"| {r['material']} |" in page and f"{r['median']:.4g} · {r['q16']:.4g}–{r['q84']:.4g} · " in page
 
 
 def test_roughness_intervals_agree_with_the_lm_laplace_errors(table):
