@@ -83,6 +83,7 @@ nav:
   - Batches and image stacks: batches.md
   - Real materials:
       - real_materials.md
+      - "MERL roughness intervals": real_materials/intervals.md
       - "Ngan 2005 tables": real_materials/comparison.md
       - "Ngan 2005: SGD and ABC context": real_materials/context.md
       - "Löw 2012 tables": real_materials/low/comparison.md
