@@ -169,12 +169,12 @@ def _open_image(path):
     return source
 
 
-def _as_planes(pixels, path, what: str) -> np.ndarray:
+def _as_planes(pixels, path) -> np.ndarray:
     """OpenImageIO's pixels as float32 (rows, W, C), or a ``ValueError`` when the read failed."""
     import OpenImageIO as oiio
 
     if pixels is None:
-        raise ValueError(f"{path}: cannot read the pixels{what}: {oiio.geterror().strip()}")
+        raise ValueError(f"{path}: cannot read the pixels: {oiio.geterror().strip()}")
     pixels = np.asarray(pixels, np.float32)
     return pixels[..., None] if pixels.ndim == 2 else pixels
 
@@ -188,7 +188,7 @@ def read_image(path) -> np.ndarray:
         pixels = source.read_image(oiio.FLOAT)
     finally:
         source.close()
-    return _as_planes(pixels, path, "")
+    return _as_planes(pixels, path)
 
 
 class StackImages:
@@ -251,7 +251,7 @@ class StackImages:
             if pixels is None:
                 message = source.geterror().strip() or oiio.geterror().strip() or "the file ends early"
                 raise ValueError(f"{file}: cannot read the pixels of rows {begin}–{end - 1}: {message}")
-            planes.append(_as_planes(pixels, file, "").reshape(end - begin, self.width, -1))
+            planes.append(_as_planes(pixels, file).reshape(end - begin, self.width, -1))
         return np.stack(planes)
 
     def close(self) -> None:

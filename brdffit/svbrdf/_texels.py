@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 
 from ..batch import Problems
-from ._stack import Stack, StackImages, stack_geometry, stack_problems
+from ._stack import Stack, StackImages, stack_problems
 
 _HASH_PIECE = 1 << 22
 
@@ -33,7 +33,7 @@ class StackTexels:
         self.images = StackImages(stack)
         self.height, self.width, self.channels = self.images.height, self.images.width, self.images.channels
         try:
-            stack_geometry(stack, self.height, self.width, rows=(0, 1))  # horizons: the same at every texel
+            # the first texel's problem resolves the loss and checks the horizons, the same at every texel
             self.loss = self.take(slice(0, 1)).loss
         except BaseException:
             self.close()
