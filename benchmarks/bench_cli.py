@@ -15,7 +15,10 @@ its plot turned off (``--no-plot``), as the scipy script draws none.
 Targets (the ratios in one run): ``brdffit models`` within 2× of the numpy
 process; ``brdffit fit FILE --model beckmann`` (4,000 samples, warm caches)
 within 1.5× of the scipy process.  The commands that need no JAX are also
-checked not to import it (``python -X importtime``).
+checked not to import it (``python -X importtime``).  A third baseline is the
+floor of any JAX fit process: ``import jax, scipy.linalg`` and the CPU backend
+started, which ``brdffit fit`` cannot go below; the run prints how much of the
+fit's time lies above it and how much the 1.5× target leaves.
 """
 
 from __future__ import annotations
@@ -75,6 +78,11 @@ print("sigma", fit.x[2], "+-", stderr[2], "chi2", float(fit.fun @ fit.fun))
 """
 
 NUMPY_PROCESS = 'python -c "import numpy"'
+# What any process that fits with JAX on a CPU pays before its first line of fitting: importing JAX,
+# starting its CPU backend, and scipy.linalg, which jaxlib's LAPACK kernels take their routines from
+# (imported at the first linear solve).  The fit's target is judged against it too.
+FLOOR = "import jax, scipy.linalg; jax.config.update('jax_enable_x64', True); jax.devices()"
+FLOOR_PROCESS = 'python -c "import jax, scipy.linalg; jax.devices()" (x64)'
 
 # (label, arguments after ``brdffit``)
 COMMANDS = (
@@ -125,8 +133,10 @@ def main(argv=None) -> None:
         print(f"scipy script: {check.stdout.strip()}")
         t_numpy = median_time([sys.executable, "-c", "import numpy"], args.runs, env)
         t_scipy = median_time([sys.executable, str(script), str(data)], args.runs, env)
+        t_floor = median_time([sys.executable, "-c", FLOOR], args.runs, env)
         print(f"{NUMPY_PROCESS:<44} {t_numpy:7.3f} s")
         print(f"{'scipy least_squares script (same file)':<44} {t_scipy:7.3f} s")
+        print(f"{'JAX floor (import jax, scipy.linalg; CPU)':<44} {t_floor:7.3f} s")
         times, jax_free = {}, {}
         for label, command in COMMANDS:
             argv_ = [*brdffit, *(part.format(file=data) for part in command)]
@@ -140,6 +150,10 @@ def main(argv=None) -> None:
         f"ratio models / numpy process   {t_models / t_numpy:5.2f}×  (target ≤ 2: {'met' if models_met else 'not met'})"
     )
     print(f"ratio fit / scipy process      {t_fit / t_scipy:5.2f}×  (target ≤ 1.5: {'met' if fit_met else 'not met'})")
+    print(
+        f"ratio JAX floor / scipy        {t_floor / t_scipy:5.2f}×  (the fit beyond the floor: "
+        f"{t_fit - t_floor:.2f} s; the target leaves {1.5 * t_scipy - t_floor:.2f} s)"
+    )
     figures = []
     for label, baseline, t_base, target in (
         ("brdffit models", NUMPY_PROCESS, t_numpy, ("within 2× of the numpy process, speed-up ≥ 0.5", models_met)),
@@ -162,7 +176,21 @@ def main(argv=None) -> None:
                     t_numpy / times[label],
                 )
             )
+    figures.append(
+        compared(
+            f"{FLOOR_PROCESS}, whole process: the floor of any JAX fit process",
+            t_floor,
+            "s",
+            "scipy least_squares script",
+            t_scipy,
+            t_scipy / t_floor,
+        )
+    )
     notes = [note(f"{label}: imports JAX", "no" if jax_free[label] else "yes") for label, _ in COMMANDS]
+    notes += [
+        note("brdffit fit (warm) beyond the JAX floor", round(t_fit - t_floor, 3), "s"),
+        note("time the 1.5× target leaves beyond the JAX floor", round(1.5 * t_scipy - t_floor, 3), "s"),
+    ]
     notes += [note("timed processes per command (median)", args.runs), note("samples in the fitted file", args.samples)]
     run = Run(
         "bench_cli",

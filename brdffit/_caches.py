@@ -4,21 +4,28 @@
   cache of compiled XLA programs, in ``$BRDFFIT_CACHE_DIR`` or
   ``~/.cache/brdffit/jax`` (``BRDFFIT_CACHE_DIR=off`` disables it).  Only the
   CLI turns it on: a library must not change its caller's JAX settings.
-* **Exported solvers** (``call``): the compilation cache skips XLA
-  compilation, but every new process still traces the solver (optimistix's
-  LM, vmapped), which is most of a warm ``brdffit fit``.  With a folder set
-  (the CLI sets it next to the compilation cache), ``call`` looks up a
-  serialized ``jax.export`` module for the function, the input shapes and
-  dtypes, and the source of brdffit's modules; on a miss it exports and
-  stores it.  Any failure falls back to the plain jitted call.  The key
-  includes a hash of brdffit's own source files, jax's version and the
-  64-bit flag, so an edited model or solver never meets a stale module.
+* **Exported programs** (``call``): the compilation cache skips XLA
+  compilation, but every new process still traces each program (optimistix's
+  LM, vmapped; the model's lobes), which was most of a warm ``brdffit fit``.
+  With a folder set (the CLI sets it next to the compilation cache), ``call``
+  looks up a serialized ``jax.export`` module for the function, the input
+  shapes and dtypes, and the source of brdffit's modules; on a miss it exports
+  and stores it.  The solver's calls name their key (``brdffit/fitting/_single.py``),
+  and every other top-level call of a function jitted by ``brdffit._xla.jit``
+  goes through it when its static arguments have a stable repr.  A module
+  loaded once is kept for the rest of the process.  Any failure falls back to
+  the plain jitted call.  The key includes a hash of brdffit's own source
+  files, jax's version and the 64-bit flag, so an edited model or solver never
+  meets a stale module.
+* **Facts** (``remember``, ``remembered``): small results worth keeping per
+  jax and jaxlib version, such as whether XLA:CPU accepts brdffit's compiler
+  options (``brdffit/_xla.py``), which takes a compilation to find out.
 
 Together they hold at most ``$BRDFFIT_CACHE_MAX`` (default 2 GiB; ``500M``,
 ``4G`` or a number of bytes; ``unlimited``): four fifths for JAX's cache,
 which evicts its least recently used programs itself
 (``jax_compilation_cache_max_size``, with file locks that several processes
-share), one fifth for the stored solvers, evicted here by last use.  Times
+share), one fifth for the stored exports, evicted here by last use.  Times
 with and without the caches are on the performance page.
 """
 
@@ -31,7 +38,8 @@ from functools import lru_cache
 from pathlib import Path
 
 _FOLDER: Path | None = None
-_FOLDER_MAX: int | None = None  # bytes the stored solvers may take (None: no limit)
+_FOLDER_MAX: int | None = None  # bytes the stored exports may take (None: no limit)
+_LOADED: dict[tuple[Path, str], Callable] = {}  # (folder, module name) → its jitted call, in this process
 DEFAULT_CACHE_MAX = 2 * 1024**3
 _UNITS = {"": 1, "K": 1024, "M": 1024**2, "G": 1024**3, "T": 1024**4}
 
@@ -63,7 +71,7 @@ def cache_limit() -> int | None:
 
 
 def use_compilation_cache(directory) -> None:
-    """JAX's persistent compilation cache in ``directory`` and the exported solvers in ``directory/exports``,
+    """JAX's persistent compilation cache in ``directory`` and the exported programs in ``directory/exports``,
     within ``cache_limit()`` together."""
     import jax
 
@@ -143,23 +151,26 @@ def _signature(args) -> str:
     return f"{tree}|{shapes}|x64={jax.config.jax_enable_x64}"
 
 
-def call(function: Callable, key: str, *args):
+def call(function: Callable, key: str, *args, compiler_options: Callable[[], dict | None] = dict):
     """``function(*args)``, through a stored ``jax.export`` module when enabled.
 
     ``function`` must take and return arrays only and should call jitted
     code (it is called as it is when the cache is off, so a fresh lambda
     does not retrace); ``key`` must name it uniquely among functions with
     the same source (e.g. ``layout_key`` in ``brdffit/fitting/_layout.py``).
+    ``compiler_options`` gives the XLA options the module is compiled with
+    (``brdffit._xla.call_stored`` passes brdffit's).
     """
     if _FOLDER is None:
         return function(*args)
     name = hashlib.sha256(f"{key}|{_signature(args)}|{_source_hash()}".encode()).hexdigest()[:32]
+    loaded = _LOADED.get((_FOLDER, name))
+    if loaded is not None:
+        return loaded(*args)
     path = _FOLDER / f"{name}.jaxexport"
     try:
         import jax
         from jax import export
-
-        from ._xla import cpu_compiler_options
 
         if path.exists():
             exported = export.deserialize(bytearray(path.read_bytes()))
@@ -171,14 +182,53 @@ def call(function: Callable, key: str, *args):
             staging.write_bytes(exported.serialize())
             staging.replace(path)
             _evict(_FOLDER, _FOLDER_MAX, keep=path)
-        # compiled with brdffit's compiler options, as the traced function would be (brdffit/_xla.py)
-        return jax.jit(exported.call, compiler_options=cpu_compiler_options())(*args)
+        # compiled with the options the traced function would have (brdffit/_xla.py gives brdffit's)
+        loaded = jax.jit(exported.call, compiler_options=compiler_options() or None)
+        out = loaded(*args)
     except Exception:  # an unexportable function or an unwritable folder: trace as usual
         return function(*args)
+    _LOADED[(_FOLDER, name)] = loaded  # a later call in this process neither reads nor lowers it again
+    return out
+
+
+def remembered(name: str) -> str | None:
+    """A small fact stored by ``remember`` under ``name`` for this jax and jaxlib; ``None`` if unknown or off."""
+    if _FOLDER is None:
+        return None
+    try:
+        return (_FOLDER / _fact_file(name)).read_text(encoding="utf-8")
+    except OSError:
+        return None
+
+
+def remember(name: str, value: str) -> None:
+    """Store ``value`` for ``remembered`` (atomically; an unwritable folder only forgets it)."""
+    if _FOLDER is None:
+        return
+    path = _FOLDER / _fact_file(name)
+    try:
+        _FOLDER.mkdir(parents=True, exist_ok=True)
+        staging = path.with_name(f".{path.name}.{os.getpid()}")
+        staging.write_text(value, encoding="utf-8")
+        staging.replace(path)
+    except OSError:
+        return
+
+
+def _fact_file(name: str) -> str:
+    import jax
+    import jaxlib
+
+    return f"{name}-jax{jax.__version__}-jaxlib{getattr(jaxlib, '__version__', '')}.txt"
+
+
+def enabled() -> bool:
+    """Whether ``call`` stores and loads exported modules (a folder is set)."""
+    return _FOLDER is not None
 
 
 def _evict(folder: Path, limit: int | None, keep: Path) -> None:
-    """Delete the least recently used stored solvers until ``folder`` holds at most ``limit`` bytes.
+    """Delete the least recently used stored exports until ``folder`` holds at most ``limit`` bytes.
 
     Another process may delete the same file first, or be reading one: both are harmless (a reader
     holds its bytes, and a missing file is traced again).

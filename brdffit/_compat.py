@@ -9,6 +9,9 @@ function here says what it reads and why there is no public way;
   since enumeration items are not arrays) nor to list its names and messages.
 * JAX has no public way to ask whether its backends have started (after
   that, the CPU device count can no longer change).
+* Python's ``atexit`` has no public way to run its handlers early: the CLI
+  runs them itself before it leaves with ``os._exit``, which skips tearing
+  down XLA's CPU client (``brdffit.cli.console``).
 """
 
 from __future__ import annotations
@@ -38,3 +41,10 @@ def jax_backends_started() -> bool:
     from jax._src import xla_bridge
 
     return bool(xla_bridge.backends_are_initialized())
+
+
+def run_exit_handlers() -> None:
+    """Run (and clear) the functions registered with ``atexit``, as exit would (``atexit._run_exitfuncs``)."""
+    import atexit
+
+    atexit._run_exitfuncs()

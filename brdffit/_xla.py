@@ -21,6 +21,7 @@ when the backend is not a CPU or its XLA does not know them.
 from __future__ import annotations
 
 import os
+import re
 from functools import lru_cache, update_wrapper
 from typing import Any
 
@@ -33,12 +34,20 @@ def cpu_compiler_options() -> dict[str, Any] | None:
     import jax
     import numpy as np
 
+    from . import _caches
+
     if os.environ.get("BRDFFIT_XLA_DEFAULTS", "") not in ("", "0") or jax.default_backend() != "cpu":
         return None
+    # the probe compiles a program: the CLI remembers its outcome for this jax and jaxlib
+    known = _caches.remembered("xla-cpu-options")
+    if known in ("accepted", "refused"):
+        return dict(CPU_COMPILER_OPTIONS) if known == "accepted" else None
     try:
         jax.jit(lambda x: x + 1.0, compiler_options=CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()
     except Exception:  # noqa: BLE001 — an XLA without the option: compile as usual
+        _caches.remember("xla-cpu-options", "refused")
         return None
+    _caches.remember("xla-cpu-options", "accepted")
     return dict(CPU_COMPILER_OPTIONS)
 
 
@@ -47,24 +56,77 @@ class _Jit:
 
     XLA takes compiler options only for a top-level program: called while another function is
     traced (inside ``_screen``, say), the same function is jitted without them and inlined.
+    A top-level call goes through the CLI's stored exports (``brdffit/_caches.py``) when they are
+    on and the static arguments describe themselves the same way in every process (their repr holds
+    no object address), so a warm CLI process loads the program instead of tracing it.
     """
 
     def __init__(self, function, kwargs):
         self._function = function
         self._kwargs = kwargs
+        static = kwargs.get("static_argnums", ())
+        self._static = (static,) if isinstance(static, int) else tuple(static)
         self._top = self._nested = None
         update_wrapper(self, function)
 
     def __call__(self, *args, **kwargs):
+        from . import _caches
+
+        if _caches.enabled() and not kwargs and not _traced(args):
+            key = self._export_key(args)
+            if key is not None:
+                static = {i: args[i] for i in self._static}
+                dynamic = [a for i, a in enumerate(args) if i not in static]
+
+                def with_static(*values):
+                    rest = iter(values)
+                    return self._plain(*(static[i] if i in static else next(rest) for i in range(len(args))))
+
+                return call_stored(with_static, key, *dynamic)
+        return self._plain(*args, **kwargs)
+
+    def _plain(self, *args, **kwargs):
         import jax
 
-        if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves((args, kwargs))):
+        if _traced((args, kwargs)):
             if self._nested is None:
                 self._nested = jax.jit(self._function, **self._kwargs)
             return self._nested(*args, **kwargs)
         if self._top is None:
             self._top = jax.jit(self._function, compiler_options=cpu_compiler_options(), **self._kwargs)
         return self._top(*args, **kwargs)
+
+    def _export_key(self, args) -> str | None:
+        """The stored export's name for this function and static arguments; ``None`` when it cannot be named.
+
+        Only a module-level function qualifies: a closure (or a partial) may hold data that its name
+        and the arguments' shapes do not describe.  A static argument's repr with an object address
+        differs between processes.
+        """
+        qualname = getattr(self._function, "__qualname__", None)
+        if qualname is None or "<locals>" in qualname or getattr(self._function, "__closure__", None):
+            return None
+        described = repr(tuple(args[i] for i in self._static if i < len(args)))
+        if _ADDRESS.search(described):
+            return None
+        return f"jit|{self._function.__module__}.{qualname}|{described}"
+
+
+_ADDRESS = re.compile(r" at 0x[0-9a-fA-F]+")
+
+
+def call_stored(function, key: str, *args):
+    """``function(*args)`` through the CLI's stored exports (``brdffit._caches.call``), compiled with
+    ``cpu_compiler_options()`` as a traced brdffit program would be."""
+    from . import _caches
+
+    return _caches.call(function, key, *args, compiler_options=cpu_compiler_options)
+
+
+def _traced(tree) -> bool:
+    import jax
+
+    return any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(tree))
 
 
 def jit(function=None, **kwargs):

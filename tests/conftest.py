@@ -89,6 +89,17 @@ def rng():
     return np.random.default_rng(20261213)
 
 
+@pytest.fixture(autouse=True)
+def _no_export_folder_after_a_test():
+    """A CLI command run in-process turns on the stored exports (``brdffit/_caches.py``) for the whole process:
+    turn them off again, so that whether a test's programs are exported does not depend on the order of tests."""
+    from brdffit import _caches
+
+    folder = _caches._FOLDER
+    yield
+    _caches.enable(folder)
+
+
 def random_hemisphere(rng, n, max_theta_deg=89.0):
     """Random angles (degrees) uniform in solid angle up to ``max_theta_deg``."""
     cos_min = np.cos(np.deg2rad(max_theta_deg))

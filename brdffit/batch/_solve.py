@@ -14,13 +14,13 @@ import numpy as np
 import optimistix as optx
 
 from .. import devices
+from .._choices import DEFAULT_CHUNK  # noqa: F401 — JAX-free, for the CLI's default
 from .._compat import result_index
 from ..fitting._layout import Layout, residual_function, residuals_at
 from ..fitting._lm import levenberg_marquardt
 from ._problems import Problems
 from ._sharding import over_devices
 
-DEFAULT_CHUNK = 256
 CONTINUATION_CHUNK = 32
 # LM stops when every residual and coordinate changes by < atol + rtol·|value| in a step.  Residuals
 # are in noise units (chi2) or log units, so 1e-7 is far below any stderr, and it spares the

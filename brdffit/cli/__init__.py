@@ -5,6 +5,6 @@ the commands share; every other module is one command: ``add_parser`` and
 ``run``.
 """
 
-from ._main import build_parser, main
+from ._main import build_parser, console, main
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "console", "main"]

@@ -12,7 +12,7 @@ HELP = "fit a model (or several, ranked) to a measurement file"
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..fitting import LOSS_HELP, LOSSES
+    from .._choices import LOSS_HELP, LOSSES
 
     fit = commands.add_parser(
         NAME,

@@ -13,8 +13,7 @@ HELP = "fit every texel of an image stack; write parameter maps (EXR + PNG previ
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..batch import DEFAULT_CHUNK
-    from ..fitting import LOSSES
+    from .._choices import DEFAULT_CHUNK, LOSSES
 
     images = commands.add_parser(
         NAME,

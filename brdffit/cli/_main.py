@@ -229,3 +229,34 @@ def main(argv=None) -> int:
         return fail(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
     except KeyboardInterrupt:
         return fail("interrupted")
+
+
+def console() -> None:
+    """The ``brdffit`` executable: ``main()``, then the process ends with its exit code.
+
+    Once JAX's backend has started, interpreter exit tears down XLA's CPU client, a large part of a
+    short command's time (``benchmarks/bench_cli.py``).  Nothing brdffit writes depends on it: every
+    output file is closed and renamed into place before ``main`` returns.  So after the ``atexit``
+    handlers, the other threads and the standard streams are done, the process leaves with
+    ``os._exit``.  ``main`` itself, which tests and scripts call, never exits the process.
+    """
+    import os
+    import threading
+
+    from .._compat import jax_backends_started
+
+    code = main()
+    if "jax" not in sys.modules or not jax_backends_started():
+        sys.exit(code)
+    for thread in threading.enumerate():
+        if thread is not threading.main_thread() and not thread.daemon:
+            thread.join()
+    from .._compat import run_exit_handlers
+
+    run_exit_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing left to lose
+            pass
+    os._exit(code if isinstance(code, int) else 0 if code is None else 1)

@@ -23,7 +23,7 @@ def _steps(text: str):
 
 def add_parser(commands, config_defaults=None) -> None:
     """Register the command on the ``brdffit`` subparsers (``config_defaults``: from ``--config``)."""
-    from ..sampling import LIKELIHOODS
+    from .._choices import LIKELIHOODS
 
     post = commands.add_parser(
         NAME,

@@ -27,19 +27,9 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
+from .._choices import LOSS_HELP, LOSSES  # noqa: F401 — JAX-free, so the CLI lists them without JAX
 from ..data import Measurements
 from ..geometry import separation_degrees
-
-LOSSES = ("chi2", "absolute", "relative", "log", "ngan", "low_e1", "low_e2")
-LOSS_HELP = {
-    "chi2": "(f − y)/stderr",
-    "absolute": "f − y",
-    "relative": "(f − y)/|y|",
-    "log": "log(ε + f) − log(ε + y)",
-    "ngan": "(f − y) cos θi √(sin θi sin θo)  [Ngan 2005 L2]",
-    "low_e1": "(f − y) cos θi √sin θi  [Löw 2012 E1]",
-    "low_e2": "[log(1 + f cos θi) − log(1 + y cos θi)] √sin θi  [Löw 2012 E2]",
-}
 
 
 @dataclass(frozen=True, eq=False)

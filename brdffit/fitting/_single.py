@@ -20,9 +20,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _caches
 from .._numerics import float64
-from .._xla import jit
+from .._xla import call_stored, jit
 from ..data import Measurements
 from ..models import Model, get
 from ..params import transform_for
@@ -68,7 +67,7 @@ def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacob
 def _solve(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
     """``solve_batch`` (``_solver.py``) on the layout's residuals (through the CLI's export cache)."""
     residuals = residual_function(layout)
-    return _caches.call(
+    return call_stored(
         lambda u, a: solve_batch(residuals, u, a, rtol, atol, max_steps),
         f"solve|{layout_key(layout)}|{rtol}|{atol}|{max_steps}",
         u0,
@@ -141,7 +140,7 @@ def fit_model(
     screen = min(int(max_steps), SCREEN_STEPS)
     speculative = not model.is_mixture  # a mixture's lobes may be relabelled before its covariance
     screened = jax.device_get(
-        _caches.call(
+        call_stored(
             partial(_screen, layout, rtol, atol, screen, speculative),
             f"screen|{layout_key(layout)}|{rtol}|{atol}|{screen}|{speculative}",
             u0,
@@ -283,7 +282,7 @@ def _summarise(
     else:
         jac, prediction = (
             np.asarray(a)
-            for a in _caches.call(
+            for a in call_stored(
                 partial(jacobian_and_prediction, natural), f"jacobian|{layout_key(natural)}", jnp.asarray(q), args
             )
         )

@@ -12,12 +12,11 @@ import numpy as np
 from jax.sharding import NamedSharding, PartitionSpec
 
 from .. import devices
+from .._choices import LIKELIHOODS  # noqa: F401 — JAX-free, so the CLI lists them without JAX
 from ..data import Measurements
 from ..fitting._layout import Layout
 from ..fitting._residuals import prepare, residual_vector
 from ._priors import Prior
-
-LIKELIHOODS = ("gaussian", "lognormal", "student_t")
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,17 @@ def measurement_file(tmp_path_factory):
 
 @pytest.mark.parametrize(
     "argv",
-    [("--help",), ("--version",), ("models",), ("models", "beckmann+ggx"), ("synth", "--help"), ("convert", "--help")],
+    [
+        ("--help",),
+        ("--version",),
+        ("models",),
+        ("models", "beckmann+ggx"),
+        ("synth", "--help"),
+        ("convert", "--help"),
+        ("fit", "--help"),
+        ("fit-images", "--help"),
+        ("posterior", "--help"),
+    ],
     ids=" ".join,
 )
 def test_commands_that_need_no_jax_do_not_import_it(argv):
@@ -68,3 +78,20 @@ def test_every_public_name_resolves(module):
     assert set(module.__all__) <= set(dir(module))
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         module.not_a_name  # noqa: B018
+
+
+def test_the_executable_keeps_its_output_and_exit_code_after_jax_started(tmp_path):
+    """``brdffit.cli.console`` leaves with ``os._exit`` once JAX's backend is up: output and code are kept."""
+    code = (
+        "import atexit, sys, jax\n"
+        "jax.devices()\n"
+        "atexit.register(lambda: print('handler ran', flush=True))\n"
+        "from brdffit.cli import console\n"
+        f"sys.argv = ['brdffit', 'show', {str(tmp_path / 'missing.csv')!r}]\n"
+        "print('before', end='')\n"  # unflushed: console must flush it
+        "console()\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert run.returncode == 2, run.stderr
+    assert run.stdout.startswith("before") and "handler ran" in run.stdout
+    assert "missing.csv" in run.stderr and "Traceback" not in run.stderr

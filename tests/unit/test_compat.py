@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import jax
 import jax.numpy as jnp
 import optimistix as optx
@@ -49,3 +52,17 @@ def test_result_index_inside_jit_from_a_real_solve():
 def test_jax_backends_started_after_a_computation():
     jnp.zeros(1).block_until_ready()
     assert _compat.jax_backends_started() is True
+
+
+def test_run_exit_handlers_runs_atexit_handlers_once():
+    """In a process of its own: the handlers run, in atexit's order, and are not run again at exit."""
+    code = (
+        "import atexit, os, sys\n"
+        "from brdffit._compat import run_exit_handlers\n"
+        "atexit.register(print, 'second')\n"
+        "atexit.register(print, 'first')\n"
+        "run_exit_handlers()\n"
+        "print('after', flush=True)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert run.stdout.split() == ["first", "second", "after"]

@@ -7,6 +7,7 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from brdffit import _xla
 
@@ -21,7 +22,18 @@ def _program(scale, x):
     return jnp.linalg.solve(jnp.eye(x.size) + jnp.outer(y, y) * 1e-3, y)
 
 
-def test_same_numbers_at_top_level_and_when_inlined(rng):
+@pytest.fixture
+def no_stored_exports():
+    """No CLI export folder, whatever the process had before this test."""
+    from brdffit import _caches
+
+    folder = _caches._FOLDER
+    _caches.enable(None)
+    yield
+    _caches.enable(folder)
+
+
+def test_same_numbers_at_top_level_and_when_inlined(rng, no_stored_exports):
     x = jnp.asarray(rng.normal(size=64))
     ours = _xla.jit(_program, static_argnums=0)
     plain = jax.jit(_program, static_argnums=0)
@@ -46,3 +58,22 @@ def test_brdffit_xla_defaults_turns_the_options_off(monkeypatch):
     assert _xla.cpu_compiler_options.__wrapped__() is None
     monkeypatch.setenv("BRDFFIT_XLA_DEFAULTS", "0")
     assert _xla.cpu_compiler_options.__wrapped__() == _xla.CPU_COMPILER_OPTIONS
+
+
+def test_the_probe_outcome_is_remembered_in_the_cli_folder(tmp_path, no_stored_exports):
+    """The CLI keeps whether XLA took the options, per jax and jaxlib version, instead of compiling a probe."""
+    from brdffit import _caches
+
+    _caches.enable(tmp_path)
+    try:
+        _xla.cpu_compiler_options.cache_clear()
+        assert _xla.cpu_compiler_options() == _xla.CPU_COMPILER_OPTIONS
+        (fact,) = tmp_path.glob("xla-cpu-options-*.txt")
+        assert fact.read_text(encoding="utf-8") == "accepted"
+        fact.write_text("refused", encoding="utf-8")  # what an XLA without the option leaves
+        _xla.cpu_compiler_options.cache_clear()
+        assert _xla.cpu_compiler_options() is None
+    finally:
+        _caches.enable(None)
+        _xla.cpu_compiler_options.cache_clear()
+    assert _xla.cpu_compiler_options() == _xla.CPU_COMPILER_OPTIONS
