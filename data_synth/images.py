@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import brdffit
+from brdffit.batch import DEFAULT_BLOCK_PROBLEMS  # as many texels at a time as fit-images reads
 from brdffit.io._atomic import atomic_folder
 from brdffit.svbrdf import Emitter, Stack, stack_geometry, write_exr
 
@@ -103,7 +104,7 @@ def _radiance_rows(model, maps, stack: Stack, rows: tuple[int, int], noise, rela
     return images.astype(np.float32)
 
 
-def _row_blocks(height: int, width_px: int, texels: int = 65_536):
+def _row_blocks(height: int, width_px: int, texels: int = DEFAULT_BLOCK_PROBLEMS):
     step = max(1, texels // width_px)
     return [(begin, min(begin + step, height)) for begin in range(0, height, step)]
 

@@ -76,14 +76,14 @@ def material_rows(
         finite = lambda values: [v for v in values if v is not None and math.isfinite(v)]  # noqa: E731
         tau = finite(d["autocorr_time"].values())
         ess = finite(d["ess"].values())
+        summary = result.summary()
         for name in parameters:
-            q = np.percentile(result.sample(name), [50.0, 16.0, 84.0, 2.5, 97.5])
             rows.append(
                 {
                     "material": material,
                     "model": model,
                     "parameter": name,
-                    **dict(zip(("median", "q16", "q84", "q2.5", "q97.5"), map(float, q))),
+                    **{k: summary[name][k] for k in ("median", "q16", "q84", "q2.5", "q97.5")},
                     "lm_value": float(result.fit.values[name]),
                     "lm_stderr": float(result.fit.stderr.get(name) or math.nan),
                     "misfit_scale": float(np.exp(np.median(result.sample("ln_sigma")))),
