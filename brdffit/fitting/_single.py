@@ -2,8 +2,9 @@
 
 ``fit(measurements, model)`` maps every free parameter to an unbounded
 coordinate (see ``brdffit.params``), starts from several roughness values
-(``_starts.py``), solves all starts at once with optimistix's
-Levenberg–Marquardt (jitted, vmapped, float64) and keeps the best.
+(``_starts.py``), solves the starts in one program with optimistix's
+Levenberg–Marquardt (jitted, float64; one start after another, ``_solver.py``)
+and keeps the best.
 Uncertainties come from JᵀJ at the optimum in the user's parameters (the
 delta method), scaled by the reduced χ² unless the data carry stderr.
 """
@@ -134,9 +135,8 @@ def fit_model(
     args = jax.device_put(tuple(np.asarray(a, np.float64) for a in data.as_args()))
     starts = starting_points(measurements, model, data, theta_h, init, fix, limits, int(multistart), args[:2])
     u0 = np.stack([layout.unbounded(s) for s in starts])
-    # All starts run together for at most SCREEN_STEPS: a vmapped while_loop runs as long as its
-    # slowest member, so a start that wanders must not hold the others.  Only the best one then
-    # continues, alone, up to max_steps.
+    # Every start runs for at most SCREEN_STEPS, so a start that wanders costs little.  Only the
+    # best one then continues, alone, up to max_steps.
     screen = min(int(max_steps), SCREEN_STEPS)
     speculative = not model.is_mixture  # a mixture's lobes may be relabelled before its covariance
     screened = jax.device_get(

@@ -2,7 +2,7 @@
 
 ``least_squares`` is the generic, jitted, float64 entry point (the NIST StRD
 tests drive it directly); ``brdffit.fit`` builds BRDF residuals on top of
-it and solves many starts at once with ``vmap``.  The solver itself
+it and solves several starts in one program (``solve_batch``).  The solver itself
 (``_lm.py``: optimistix, lineax, equinox) is imported when a solve is first
 traced, so a process that runs a stored export of the solver (the CLI's
 cache, ``brdffit/_caches.py``) never imports it.
@@ -50,9 +50,13 @@ def status_message(index: int) -> str:
 
 @partial(jit, static_argnums=(0, 3, 4, 5))
 def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max_steps: int):
-    """Solve ``min ||residuals(u, args)||²`` from each row of ``starts`` (vmapped).
+    """Solve ``min ||residuals(u, args)||²`` from each row of ``starts``, one after another.
 
-    Returns (solutions, result indices, step counts, costs Σ r²).
+    Returns (solutions, result indices, step counts, costs Σ r²).  The starts
+    go through ``jax.lax.map``, not ``vmap``: a vmapped while loop batches
+    every linear solve and runs until its slowest member stops, a larger
+    program that on a CPU takes longer to compile and to run than the
+    single start's loop repeated (``CHANGELOG.md``, ``benchmarks/bench_compile.py``).
     """
     import optimistix as optx
 
@@ -65,9 +69,9 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
         r = residuals(solution.value, args)
         return solution.value, result_index(solution.result), solution.stats["num_steps"], jnp.sum(r * r)
 
-    if starts.shape[0] == 1:  # a batch of one: skip vmap's batched linear algebra
+    if starts.shape[0] == 1:
         return jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], one(starts[0]))
-    return jax.vmap(one)(starts)
+    return jax.lax.map(one, starts)
 
 
 @partial(jit, static_argnums=0)
