@@ -22,6 +22,7 @@ forms use max(y, 0): negative noisy values carry no logarithm.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import jax.numpy as jnp
@@ -56,6 +57,45 @@ class ResidualData:
 
     def as_args(self):
         return (self.wi, self.wo, self.y, self.factor, self.offset, self.slope)
+
+
+SAMPLE_BUCKETS_PER_OCTAVE = 4
+
+
+def sample_bucket(n: int) -> int:
+    """The padded sample count of a fit of ``n`` samples: the next of 64 · 2^(k/4), rounded up to 16.
+
+    Fits whose sample counts fall in one bucket (at most 19 % apart) share a compiled program.
+    """
+    size = 64
+    k = 0
+    while size < n:
+        k += 1
+        size = 16 * math.ceil(64 * 2 ** (k / SAMPLE_BUCKETS_PER_OCTAVE) / 16)
+    return size
+
+
+def padded_args(data: ResidualData) -> tuple[np.ndarray, ...]:
+    """``data.as_args()`` with the sample axis padded to ``sample_bucket(n)``.
+
+    The added rows copy the first sample with a factor of 0, as a masked sample has: their
+    residuals and their rows of the Jacobian are exactly 0, so Σr², JᵀJ and the solution are
+    those of the unpadded data, while files of similar size reuse one compiled solver.  Outputs
+    per sample (the prediction, the Jacobian's rows) come back padded; the first n rows are the data's.
+    """
+    n = len(data.wi)
+    extra = sample_bucket(n) - n
+    if extra <= 0:
+        return data.as_args()
+
+    def pad(array, fill=None):
+        array = np.asarray(array)
+        if not array.ndim or array.shape[0] != n:  # a per-channel constant (log forms)
+            return array
+        rows = np.repeat(array[:1] if fill is None else np.full_like(array[:1], fill), extra, axis=0)
+        return np.concatenate([array, rows])
+
+    return (pad(data.wi), pad(data.wo), pad(data.y), pad(data.factor, 0.0), pad(data.offset), pad(data.slope))
 
 
 def default_loss(measurements: Measurements) -> str:

@@ -28,7 +28,7 @@ from ..models import Model, get
 from ..params import transform_for
 from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
 from ._layout import Layout, jacobian_and_prediction, layout_key, natural_vector, params_at, residual_function
-from ._residuals import LOSSES, default_loss, metrics, prepare, residual_vector, sample_mask
+from ._residuals import LOSSES, default_loss, metrics, padded_args, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
 from ._solver import (
     DEFAULT_ATOL,
@@ -132,7 +132,7 @@ def fit_model(
     theta_h = measurements.half_angles
     check_data(measurements, data.used, layout.n_free, theta_h, data.n_values)
 
-    args = jax.device_put(tuple(np.asarray(a, np.float64) for a in data.as_args()))
+    args = jax.device_put(tuple(np.asarray(a, np.float64) for a in padded_args(data)))
     starts = starting_points(measurements, model, data, theta_h, init, fix, limits, int(multistart), args[:2])
     u0 = np.stack([layout.unbounded(s) for s in starts])
     # Every start runs for at most SCREEN_STEPS, so a start that wanders costs little.  Only the
@@ -347,7 +347,7 @@ def _summarise(
         "covariance_scaled": covariance_scaled,
         "loss": loss,
     }
-    statistics.update(metrics(prediction, measurements, data.used))
+    statistics.update(metrics(np.asarray(prediction)[: len(data.used)], measurements, data.used))
     ordered = {name: params[name] for name in model.param_names}
     return FitResult(
         model,

@@ -191,7 +191,7 @@ def starting_points(measurements, model, data, theta_h, init, fix, limits, count
     starts = []
     for shape in shapes:
         shape = {k: fix.get(k, v) for k, v in shape.items()}
-        lobes = lobe_values(model, shape, wi, wo)
+        lobes = lobe_values(model, shape, wi, wo)[: len(data.used)]  # the directions may be padded
         starts.append(linear_amplitudes(model, shape, lobes, data))
     if init:
         starts = ([dict(starts[0], **init)] + starts)[: max(count, 1)] if count > 1 else [dict(starts[0], **init)]
