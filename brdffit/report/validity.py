@@ -44,11 +44,18 @@ def physical_validity(model, params: Mapping[str, float], *, theta_i=INCIDENCES,
 
     theta_i = np.asarray(theta_i, float)
     one = {name: np.array([float(value)]) for name, value in model.validate(model.complete(dict(params))).items()}
-    peak = _albedo_over_draws(model, one, theta_i)[0]  # the brightest channel at each incidence
-    worst = int(np.argmax(peak))
+    # every direction pair of the check in one evaluation: the albedo's quadrature nodes at each
+    # incidence, then the random pairs forward and backward
+    nodes = _albedo_nodes(theta_i)
     angles = _pairs(PAIRS, seed)
-    forward = evaluate_draws(model, one, *angles)[0].reshape(PAIRS, -1)
-    backward = evaluate_draws(model, one, angles[2], angles[3], angles[0], angles[1])[0].reshape(PAIRS, -1)
+    pairs = [(np.full(len(t_o), t), np.zeros(len(t_o)), t_o, p_o) for t, (t_o, p_o, _) in zip(theta_i, nodes)]
+    pairs += [angles, (angles[2], angles[3], angles[0], angles[1])]
+    values = evaluate_draws(model, one, *(np.concatenate(column) for column in zip(*pairs)))[0]
+    values = values.reshape(len(values), -1)
+    blocks = np.split(values, np.cumsum([len(p[0]) for p in pairs])[:-1])
+    peak = np.array([(block * weight[:, None]).sum(axis=0).max() for block, (_, _, weight) in zip(blocks, nodes)])
+    worst = int(np.argmax(peak))
+    forward, backward = blocks[-2], blocks[-1]
     scale = max(float(np.max(np.abs(forward))), 1e-300)
     return {
         "albedo": {
@@ -109,14 +116,12 @@ def validity_text(validity: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _albedo_over_draws(model, draws: Mapping[str, np.ndarray], theta_i, n_theta: int = 256, n_phi: int = 128):
-    """ρ(θi) (D, incidences) of the brightest channel, for D parameter sets at once.
+def _albedo_nodes(theta_i, n_theta: int = 256, n_phi: int = 128):
+    """Per incidence θi (degrees, φi = 0): the outgoing (θo, φo), in degrees, of the albedo quadrature and weights.
 
-    The quadrature of ``brdffit.directional_albedo`` (Gauss–Legendre in θh with nodes squared towards 0,
-    uniform in φh; ωo = reflect(ωi, h), dωo = 4 |ωi·h| dω_h), with every draw evaluated in one call.
+    The quadrature of ``brdffit.directional_albedo``: Gauss–Legendre in θh with nodes squared towards 0,
+    uniform in φh; ωo = reflect(ωi, h), dωo = 4 |ωi·h| dω_h, so ρ(θi) = Σ weight · f_r.
     """
-    from .._evaluate import evaluate_draws
-
     nodes, weights = np.polynomial.legendre.leggauss(n_theta)
     u = 0.5 * (nodes + 1.0)
     theta_h, w_theta = 0.5 * np.pi * u**2, 0.5 * weights * np.pi * u
@@ -132,7 +137,20 @@ def _albedo_over_draws(model, draws: Mapping[str, np.ndarray], theta_i, n_theta:
         weight = 4.0 * np.abs(cos_ih) * np.clip(wo[:, 2], 0.0, None) * dw
         theta_o = np.degrees(np.arccos(np.clip(wo[:, 2], 0.0, 1.0)))  # below the horizon: weight 0
         phi_o = np.mod(np.degrees(np.arctan2(wo[:, 1], wo[:, 0])), 360.0)
-        f = evaluate_draws(model, draws, np.degrees(t), 0.0, theta_o, phi_o)
+        out.append((theta_o, phi_o, weight))
+    return out
+
+
+def _albedo_over_draws(model, draws: Mapping[str, np.ndarray], theta_i, n_theta: int = 256, n_phi: int = 128):
+    """ρ(θi) (D, incidences) of the brightest channel, for D parameter sets at once (``_albedo_nodes``).
+
+    One evaluation per incidence, each of every draw: D × n_theta × n_phi values at a time.
+    """
+    from .._evaluate import evaluate_draws
+
+    out = []
+    for t, (theta_o, phi_o, weight) in zip(np.asarray(theta_i, float), _albedo_nodes(theta_i, n_theta, n_phi)):
+        f = evaluate_draws(model, draws, t, 0.0, theta_o, phi_o)
         f = f.reshape(f.shape[0], f.shape[1], -1)
         out.append(np.einsum("dnc,n->dc", f, weight).max(axis=1))
     return np.stack(out, axis=1)
