@@ -177,10 +177,7 @@ def call(function: Callable, key: str, *args, compiler_options: Callable[[], dic
             os.utime(path)  # its last use, for the eviction below
         else:
             exported = export.export(jax.jit(function))(*args)
-            _FOLDER.mkdir(parents=True, exist_ok=True)
-            staging = path.with_name(f".{path.name}.{os.getpid()}")
-            staging.write_bytes(exported.serialize())
-            staging.replace(path)
+            _write_atomically(path, exported.serialize())
             _evict(_FOLDER, _FOLDER_MAX, keep=path)
         # compiled with the options the traced function would have (brdffit/_xla.py gives brdffit's)
         loaded = jax.jit(exported.call, compiler_options=compiler_options() or None)
@@ -207,12 +204,17 @@ def remember(name: str, value: str) -> None:
         return
     path = _FOLDER / _fact_file(name)
     try:
-        _FOLDER.mkdir(parents=True, exist_ok=True)
-        staging = path.with_name(f".{path.name}.{os.getpid()}")
-        staging.write_text(value, encoding="utf-8")
-        staging.replace(path)
+        _write_atomically(path, value.encode("utf-8"))
     except OSError:
         return
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    """``data`` into ``path`` through a staging file renamed into place: a reader never sees half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    staging = path.with_name(f".{path.name}.{os.getpid()}")
+    staging.write_bytes(data)
+    staging.replace(path)
 
 
 def _fact_file(name: str) -> str:

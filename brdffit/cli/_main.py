@@ -243,7 +243,7 @@ def console() -> None:
     import os
     import threading
 
-    from .._compat import jax_backends_started
+    from .._compat import jax_backends_started, run_exit_handlers
 
     code = main()
     if "jax" not in sys.modules or not jax_backends_started():
@@ -251,8 +251,6 @@ def console() -> None:
     for thread in threading.enumerate():
         if thread is not threading.main_thread() and not thread.daemon:
             thread.join()
-    from .._compat import run_exit_handlers
-
     run_exit_handlers()
     for stream in (sys.stdout, sys.stderr):
         try:
