@@ -102,17 +102,19 @@ def test_no_nan_in_values_or_gradients(name, where, rng):
     wi, wo = _hard_directions(rng, 100_000 if where == "default" else 20_000)
     wi, wo = jnp.asarray(wi), jnp.asarray(wo)
 
-    value = jax.jit(model.brdf)(params, wi, wo)
+    # one compiled program for the values and both gradients: one compilation, not three
+    @jax.jit
+    def values_and_gradients(params, wi, wo):
+        per_sample = jax.vmap(jax.grad(lambda p, a, b: model.brdf(p, a, b)), in_axes=(None, 0, 0))
+        directional = jax.vmap(jax.grad(lambda a, b: model.brdf(params, a, b), argnums=(0, 1)))
+        return model.brdf(params, wi, wo), per_sample(params, wi, wo), directional(wi, wo)
+
+    value, grads, direction_grads = values_and_gradients(params, wi, wo)
     assert np.all(np.isfinite(np.asarray(value)))
     below = (np.asarray(wi[:, 2]) <= 0) | (np.asarray(wo[:, 2]) <= 0)
     assert np.all(np.asarray(value)[below] == 0)
-
-    per_sample = jax.jit(jax.vmap(jax.grad(lambda p, a, b: model.brdf(p, a, b)), in_axes=(None, 0, 0)))
-    grads = per_sample(params, wi, wo)
     for key, g in grads.items():
         assert np.all(np.isfinite(np.asarray(g))), key
-
-    direction_grads = jax.jit(jax.vmap(jax.grad(lambda a, b: model.brdf(params, a, b), argnums=(0, 1))))(wi, wo)
     for g in direction_grads:
         assert np.all(np.isfinite(np.asarray(g)))
 
@@ -140,13 +142,27 @@ def test_fitting_path_has_the_same_values_and_derivatives(name, channels, rng):
     phi_i, phi_o = rng.uniform(0, 2 * np.pi, n), rng.uniform(0, 2 * np.pi, n)
     phi_o[: n // 2] = phi_i[: n // 2] + np.pi + rng.normal(0, 0.1, n // 2)
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
-    np.testing.assert_allclose(model.brdf_for_fitting(params, wi, wo), model.brdf(params, wi, wo), rtol=1e-14)
-    # jitted, as the fitter uses them (one compilation each, not one per operation)
-    for transform in (jax.jacfwd, jax.jacrev):
-        slow = jax.jit(transform(lambda p: model.brdf(p, wi, wo)))(params)
-        fast = jax.jit(transform(lambda p: model.brdf_for_fitting(p, wi, wo)))(params)
+
+    # one compiled program for every comparison below: one compilation, not one per transform
+    @jax.jit
+    def both_paths(params, wi, wo):
+        values = model.brdf_for_fitting(params, wi, wo), model.brdf(params, wi, wo)
+        jacobians = [
+            (
+                transform(lambda p: model.brdf_for_fitting(p, wi, wo))(params),
+                transform(lambda p: model.brdf(p, wi, wo))(params),
+            )
+            for transform in (jax.jacfwd, jax.jacrev)
+        ]
+        directional = (
+            jax.jacfwd(lambda a: model.brdf_for_fitting(params, a, wo))(wi),
+            jax.jacfwd(lambda a: model.brdf(params, a, wo))(wi),
+        )
+        return values, jacobians, directional
+
+    (fast, slow), jacobians, (fast_direction, slow_direction) = both_paths(params, wi, wo)
+    np.testing.assert_allclose(fast, slow, rtol=1e-14)
+    for fast, slow in jacobians:
         for key in params:
             np.testing.assert_allclose(fast[key], slow[key], rtol=1e-10, atol=1e-12, err_msg=key)
-    slow = jax.jit(jax.jacfwd(lambda a: model.brdf(params, a, wo)))(wi)
-    fast = jax.jit(jax.jacfwd(lambda a: model.brdf_for_fitting(params, a, wo)))(wi)
-    np.testing.assert_allclose(fast, slow, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(fast_direction, slow_direction, rtol=1e-10, atol=1e-12)
