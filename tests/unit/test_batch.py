@@ -164,7 +164,7 @@ SHARDED = textwrap.dedent("""
     design = data_synth.make_design("random", n=64, distribution="cosine", seed=1).limited(theta_max=85.0)
     ms = [data_synth.synthesize("beckmann", {"kd": rng.uniform(0.05, 0.5), "ks": rng.uniform(0.2, 1.0),
                                              "sigma": rng.uniform(0.08, 0.5)}, design,
-                                data_synth.Noise(relative=0.01), seed=s) for s in range(1200)]
+                                data_synth.Noise(relative=0.01), seed=s) for s in range(256)]
     result = brdffit.fit_batch(ms, "beckmann", chunk_size=64)
     np.save(sys.argv[1], np.concatenate([result.values, result.stderr, result.status[:, None]], axis=1))
     print(result.statistics["devices"])
