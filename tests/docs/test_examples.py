@@ -19,11 +19,10 @@ Other fences (``toml``, ``text``, none) are not run.  ``docs/performance.md``
 is left out: it is generated from the benchmarks' results and its commands
 are the benchmarks themselves.
 
-``tests/conftest.py`` turns the CLI's persistent cache off for the tests
-(``BRDFFIT_CACHE_DIR=off``).  The shells here get one empty cache folder for
-the session instead (in pytest's temporary directory, not in ``$HOME``), so
-the same ``brdffit synth`` or ``brdffit fit`` on another page does not
-compile again: the pages then cost seconds each.
+The shells inherit the test run's one cache folder (``BRDFFIT_CACHE_DIR``,
+made empty at the start of the run by ``tests/conftest.py``, never ``$HOME``),
+so a ``brdffit fit`` on a page loads what another page or a CLI test has
+already compiled.
 """
 
 from __future__ import annotations
@@ -185,20 +184,13 @@ def run_python(block: Block, namespace: dict) -> None:
     exec(code, namespace)  # noqa: S102 - running the documentation's own examples is the point
 
 
-@pytest.fixture(scope="session")
-def cli_cache(tmp_path_factory) -> Path:
-    """One compilation cache for every page's shell, empty at the start of the session."""
-    return tmp_path_factory.mktemp("brdffit-cache")
-
-
 @pytest.mark.parametrize("page", [p for p in pages() if runnable(p)])
-def test_examples_run(page, tmp_path, monkeypatch, cli_cache):
+def test_examples_run(page, tmp_path, monkeypatch):
     for name in COPIED:
         shutil.copytree(ROOT / name, tmp_path / name)
     monkeypatch.chdir(tmp_path)
     env = dict(os.environ)
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
-    env["BRDFFIT_CACHE_DIR"] = str(cli_cache)
     env.setdefault("MPLBACKEND", "Agg")
     namespace: dict = {"__name__": "__doc_example__"}
     shell = None
