@@ -41,7 +41,7 @@ def add_parser(commands, config_defaults=None) -> None:
     fit.add_argument("--multistart", type=int, default=5, help="roughness starts (default 5)")
     fit.add_argument("--theta-max", type=float, default=None, help="ignore samples with θi or θo above (degrees)")
     fit.add_argument("--retro-hole", type=float, default=None, help="ignore samples with ωi, ωo closer than (degrees)")
-    fit.add_argument("--max-steps", type=int, default=500, help="solver step limit (default 500)")
+    fit.add_argument("--max-steps", type=int, default=None, help="solver step limit (default 500, 2000 for a mixture)")
     add_format_argument(fit)
     fit.add_argument("--json", help="write the result as JSON")
     fit.add_argument("--plot", help="write a PNG of the fitted in-plane slices over the data")

@@ -9,7 +9,7 @@ from ..data import Measurements
 from ..models import Model, names
 from ._comparison import compare
 from ._single import fit_model
-from ._solver import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL
+from ._solver import DEFAULT_ATOL, DEFAULT_RTOL
 
 
 def fit(
@@ -24,7 +24,7 @@ def fit(
     theta_max: float | None = None,
     retro_hole: float | None = None,
     options: Mapping[str, Any] | None = None,
-    max_steps: int = DEFAULT_MAX_STEPS,
+    max_steps: int | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     throw: bool = True,
@@ -42,6 +42,8 @@ def fit(
     - ``multistart``: number of roughness starts (factor-2 grid around the width read from the data).
     - ``theta_max`` / ``retro_hole``: masks in degrees; per-sample ``weight`` is always applied.
     - ``options``: model options (``masking="correlated"``, ``thread_phi``).
+    - ``max_steps``: the solver's step limit (default 500, 2,000 for a mixture); at the limit,
+      MINUIT's EDM test decides whether the fit has reached its minimum.
     - ``throw``: raise ``FitError`` when the solver does not converge (else inspect ``.converged``).
     """
     settings = dict(

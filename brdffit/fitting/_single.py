@@ -32,9 +32,9 @@ from ._residuals import LOSSES, default_loss, metrics, padded_args, prepare, res
 from ._result import FitError, FitResult, finite_or_none
 from ._solver import (
     DEFAULT_ATOL,
-    DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
     covariance_from_jacobian,
+    default_max_steps,
     solve_batch,
     status_message,
     status_name,
@@ -89,7 +89,7 @@ def fit_model(
     theta_max: float | None = None,
     retro_hole: float | None = None,
     options: Mapping[str, Any] | None = None,
-    max_steps: int = DEFAULT_MAX_STEPS,
+    max_steps: int | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     throw: bool = True,
@@ -103,6 +103,9 @@ def fit_model(
         check_channels(model, measurements)
     if int(multistart) < 1:
         raise ValueError(f"multistart must be ≥ 1, not {multistart}")
+    max_steps = default_max_steps(model) if max_steps is None else int(max_steps)
+    if max_steps < 1:
+        raise ValueError(f"max_steps must be ≥ 1, not {max_steps}")
     loss = loss or default_loss(measurements)
     if loss not in LOSSES:
         raise ValueError(f"unknown loss {loss!r}; losses: {', '.join(LOSSES)}")

@@ -25,6 +25,15 @@ from .._xla import jit
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
 DEFAULT_MAX_STEPS = 500
+# A mixture that does not match the data (ggx+ggx on two Beckmann lobes) creeps along a flat
+# valley: LM's own stop came after 642-16,341 steps on the demo's data (docs/fitting.md).  The
+# larger budget lets most such fits stop by LM's tolerance; at the limit the EDM test decides.
+MIXTURE_MAX_STEPS = 2000
+
+
+def default_max_steps(model) -> int:
+    """The step limit of a fit of ``model`` when none is given: ``MIXTURE_MAX_STEPS`` for a mixture."""
+    return MIXTURE_MAX_STEPS if model.is_mixture else DEFAULT_MAX_STEPS
 
 
 def status_name(index: int) -> str:

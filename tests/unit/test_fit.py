@@ -225,7 +225,7 @@ def test_a_mixture_creeping_at_its_minimum_is_converged_by_edm():
 
     design = data_synth.make_design("hemisphere", **demo.DESIGN)
     data = data_synth.synthesize(demo.TRUTH_MODEL, demo.TRUTH, design, data_synth.Noise(**demo.NOISE), seed=1)
-    at_limit = brdffit.fit(data, "ggx+ggx")  # raises if not converged
+    at_limit = brdffit.fit(data, "ggx+ggx", max_steps=500)  # raises if not converged
     s = at_limit.statistics
     assert s["status"] == "converged_by_edm" and s["steps"] == 500 and s["edm"] < 2e-4
     assert "MINUIT" in s["message"] and at_limit.converged
@@ -234,6 +234,22 @@ def test_a_mixture_creeping_at_its_minimum_is_converged_by_edm():
     assert s["chi2"] == pytest.approx(full.statistics["chi2"], rel=1e-9)
     for name, value in full.values.items():
         assert abs(at_limit.values[name] - value) < 0.02 * full.stderr[name], name
+
+
+def test_a_mixture_has_a_larger_step_budget_and_the_demo_s_ggx_ggx_ends_by_lm_s_tolerance():
+    """The demo's data, its seed: ggx+ggx needs 642 steps, more than a single lobe's 500, fewer than a
+    mixture's 2,000, so it stops by LM's own tolerance (``successful``), not at a step limit."""
+    from brdffit import demo
+    from brdffit.fitting._solver import DEFAULT_MAX_STEPS, MIXTURE_MAX_STEPS, default_max_steps
+
+    assert default_max_steps(brdffit.models.get("ggx")) == DEFAULT_MAX_STEPS == 500
+    assert default_max_steps(brdffit.models.get("ggx+ggx")) == MIXTURE_MAX_STEPS == 2000
+    design = data_synth.make_design("hemisphere", **demo.DESIGN)
+    data = data_synth.synthesize(demo.TRUTH_MODEL, demo.TRUTH, design, data_synth.Noise(**demo.NOISE), seed=0)
+    s = brdffit.fit(data, "ggx+ggx").statistics
+    assert s["status"] == "successful" and DEFAULT_MAX_STEPS < s["steps"] < MIXTURE_MAX_STEPS, s
+    with pytest.raises(ValueError, match="max_steps must be ≥ 1, not 0"):
+        brdffit.fit(data, "ggx", max_steps=0)
 
 
 def test_model_comparison_ranks_the_truth_first():
