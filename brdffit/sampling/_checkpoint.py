@@ -1,9 +1,8 @@
 """Checkpoints of a growing chain, in emcee's own HDF5 format, so that a killed posterior resumes.
 
 emcee's ``HDFBackend`` opens and closes the file at every step, which
-tripled a 1,500-step run of 16 walkers (10.3 s → 26.8 s on the 2-core
-machine, 2026-12-16), and HDF5 is not safe against a process killed while
-it writes.  So the sampler keeps its chain in memory and, at the end of
+makes a run several times slower (measured in ``CHANGELOG.md``), and HDF5
+is not safe against a process killed while it writes.  So the sampler keeps its chain in memory and, at the end of
 each block of steps (``AUTO_BLOCK``, ``brdffit/sampling/_sampler.py``),
 the whole chain is written to a new file in ``HDFBackend``'s layout (the
 group ``mcmc``: ``chain``, ``log_prob``, ``accepted``, the ``iteration``
