@@ -2,8 +2,8 @@
 
 emcee's ``HDFBackend`` opens and closes the file at every step, which
 makes a run several times slower (measured in ``CHANGELOG.md``), and HDF5
-is not safe against a process killed while it writes.  So the sampler keeps its chain in memory and, at the end of
-each block of steps (``AUTO_BLOCK``, ``brdffit/sampling/_sampler.py``),
+is not safe against a process killed while it writes.  So the sampler keeps
+its chain in memory and, at the end of each block of steps (``AUTO_BLOCK``, ``brdffit/sampling/_sampler.py``),
 the whole chain is written to a new file in ``HDFBackend``'s layout (the
 group ``mcmc``: ``chain``, ``log_prob``, ``accepted``, the ``iteration``
 and the random state, as ``HDFBackend.save_step`` leaves them), which then
