@@ -1,19 +1,19 @@
 """Checkpoints of a growing chain, in emcee's own HDF5 format, so that a killed posterior resumes.
 
-emcee's ``HDFBackend`` opens and closes the file at every step, which
-makes a run several times slower (measured in ``CHANGELOG.md``), and HDF5
-is not safe against a process killed while it writes.  So the sampler keeps
-its chain in memory and, at the end of each block of steps (``AUTO_BLOCK``, ``brdffit/sampling/_sampler.py``),
-the whole chain is written to a new file in ``HDFBackend``'s layout (the
-group ``mcmc``: ``chain``, ``log_prob``, ``accepted``, the ``iteration``
-and the random state, as ``HDFBackend.save_step`` leaves them), which then
-replaces the checkpoint by an atomic rename: whenever the process dies,
-the checkpoint holds the chain up to a block boundary, and
-``emcee.backends.HDFBackend(FILE).get_chain()`` reads it.  A resume loads it
-into the sampler's memory and continues from its last state, random state
-included, so the finished chain equals an uninterrupted run with the same
-seed.  A ``brdffit`` group records what the chain was sampled for, which a
-resume checks.
+emcee's ``HDFBackend`` opens and closes the file at every step, which makes
+a run several times slower (measured in ``CHANGELOG.md``), and HDF5 is not
+safe against a process killed while it writes.  So the sampler keeps its
+chain in memory and, at the end of each block of steps (``AUTO_BLOCK``,
+``brdffit/sampling/_sampler.py``), the whole chain is written to a new file
+in ``HDFBackend``'s layout (the group ``mcmc``: ``chain``, ``log_prob``,
+``accepted``, the ``iteration`` and the random state, as
+``HDFBackend.save_step`` leaves them), which then replaces the checkpoint by
+an atomic rename: whenever the process dies, the checkpoint holds the chain
+up to a block boundary, and ``emcee.backends.HDFBackend(FILE).get_chain()``
+reads it.  A resume loads it into the sampler's memory and continues from its
+last state, random state included, so the finished chain equals an
+uninterrupted run with the same seed.  A ``brdffit`` group records what the
+chain was sampled for, which a resume checks.
 """
 
 from __future__ import annotations
