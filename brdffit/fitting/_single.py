@@ -140,7 +140,7 @@ def fit_model(
     u0 = np.stack([layout.unbounded(s) for s in starts])
     # Every start runs for at most SCREEN_STEPS, so a start that wanders costs little.  Only the
     # best one then continues, alone, up to max_steps.
-    screen = min(int(max_steps), SCREEN_STEPS)
+    screen = min(max_steps, SCREEN_STEPS)
     speculative = not model.is_mixture  # a mixture's lobes may be relabelled before its covariance
     screened = jax.device_get(
         call_stored(
@@ -160,7 +160,7 @@ def fit_model(
     final_layout, u_final = layout, solutions[best]
     index, taken, cost = int(results[best]), int(steps[best]), float(costs[best])
     pinned: dict[str, str] = {}
-    if not success[best] and int(max_steps) > screen:
+    if not success[best] and max_steps > screen:
         # An active bound: a coordinate running off to ±∞ is a parameter pressed against its
         # bound (kd → 0 for a metal).  Hold it exactly there and solve for the rest.
         values = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_final)).items()}
@@ -178,7 +178,7 @@ def fit_model(
                 layout.logarithmic,
             )
         more = _solve(
-            final_layout, jnp.asarray(final_layout.unbounded(values))[None], args, rtol, atol, int(max_steps) - screen
+            final_layout, jnp.asarray(final_layout.unbounded(values))[None], args, rtol, atol, max_steps - screen
         )
         u_final = np.asarray(more[0])[0]
         index, taken, cost = int(np.asarray(more[1])[0]), taken + int(np.asarray(more[2])[0]), float(more[3][0])

@@ -78,7 +78,7 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
         r = residuals(solution.value, args)
         return solution.value, result_index(solution.result), solution.stats["num_steps"], jnp.sum(r * r)
 
-    if starts.shape[0] == 1:
+    if starts.shape[0] == 1:  # one start (the continuation after the screen, multistart=1): no loop around it
         return jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], one(starts[0]))
     return jax.lax.map(one, starts)
 

@@ -53,7 +53,7 @@ def physical_validity(model, params: Mapping[str, float], *, theta_i=INCIDENCES,
     values = evaluate_draws(model, one, *(np.concatenate(column) for column in zip(*pairs)))[0]
     values = values.reshape(len(values), -1)
     blocks = np.split(values, np.cumsum([len(p[0]) for p in pairs])[:-1])
-    peak = np.array([(block * weight[:, None]).sum(axis=0).max() for block, (_, _, weight) in zip(blocks, nodes)])
+    peak = np.array([_brightest_albedo(block, weight) for block, (_, _, weight) in zip(blocks, nodes)])
     worst = int(np.argmax(peak))
     forward, backward = blocks[-2], blocks[-1]
     scale = max(float(np.max(np.abs(forward))), 1e-300)
@@ -151,9 +151,13 @@ def _albedo_over_draws(model, draws: Mapping[str, np.ndarray], theta_i, n_theta:
     out = []
     for t, (theta_o, phi_o, weight) in zip(np.asarray(theta_i, float), _albedo_nodes(theta_i, n_theta, n_phi)):
         f = evaluate_draws(model, draws, t, 0.0, theta_o, phi_o)
-        f = f.reshape(f.shape[0], f.shape[1], -1)
-        out.append(np.einsum("dnc,n->dc", f, weight).max(axis=1))
+        out.append(_brightest_albedo(f.reshape(f.shape[0], f.shape[1], -1), weight))
     return np.stack(out, axis=1)
+
+
+def _brightest_albedo(values: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """ρ = Σ weight · f_r over the quadrature nodes (``values`` (…, nodes, channels)), of the brightest channel."""
+    return np.einsum("...nc,n->...c", values, weight).max(axis=-1)
 
 
 def posterior_validity(posterior, *, draws: int = 100, theta_i=INCIDENCES, seed: int = 0) -> dict[str, Any]:
