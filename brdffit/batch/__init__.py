@@ -17,6 +17,9 @@ the same residuals as ``brdffit.fit``, but over a padded batch:
    count is reported in ``BatchResult.statistics``.
 4. **Blocks**: batches are streamed through in blocks of ``block_size``
    problems (one compiled shape, a progress bar), so memory is bounded.
+5. **Compilation**: a batch of up to ``QUICK_COMPILE_UP_TO`` problems is
+   compiled with the single fit's XLA options (quicker to compile, slower to
+   run); a larger one with XLA's defaults (``compile_for``).
 
 Batches run on every device JAX sees: each block's chunks are split over
 the local devices with ``jax.shard_map``, one program per device (one
@@ -37,7 +40,7 @@ from ._blocks import DEFAULT_BLOCK_PROBLEMS, fit_in_blocks
 from ._fit import fit_batch
 from ._problems import Problems, problems_from_arrays, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, STATUS, BatchResult, BatchStatus
-from ._solve import BATCH_ATOL, BATCH_RTOL, DEFAULT_BLOCK, DEFAULT_CHUNK
+from ._solve import BATCH_ATOL, BATCH_RTOL, COMPILE_FOR, DEFAULT_BLOCK, DEFAULT_CHUNK, QUICK_COMPILE_UP_TO
 
 __all__ = [
     "fit_batch",
@@ -58,4 +61,6 @@ __all__ = [
     "BATCH_RTOL",
     "DEFAULT_BLOCK",
     "DEFAULT_CHUNK",
+    "COMPILE_FOR",
+    "QUICK_COMPILE_UP_TO",
 ]

@@ -131,7 +131,8 @@ def fit_in_blocks(
     run with ``resume=True`` fits only the blocks not yet saved.  ``fingerprint``
     names the settings a resumed run must share (the problems' digest is added).
     ``report`` receives a line per block; ``progress=True`` shows a progress bar
-    over the problems.
+    over the problems.  ``fit`` sees one block at a time, so give its
+    ``fit_batch`` the ``compile_for`` of the whole batch's size (``fit_batch``).
     """
     block_problems = int(block_problems)
     if block_problems < 1:

@@ -27,6 +27,7 @@ from ._solve import (
     DEFAULT_CHUNK,
     near_bounds,
     normal_matrix_function,
+    program_options,
     solve_phased,
 )
 from ._starts import grid_starts, unbounded_rows
@@ -52,6 +53,7 @@ def fit_batch(
     atol: float = BATCH_ATOL,
     progress: bool = False,
     options: Mapping[str, Any] | None = None,
+    compile_for: str = "auto",
 ) -> BatchResult:
     """Fit ``model`` to every problem of a batch; return a ``BatchResult`` of arrays.
 
@@ -63,6 +65,11 @@ def fit_batch(
     materials, e.g. (0.002, 1) for MERL's acrylics).  ``max_steps`` caps
     the first pass; non-converged problems get ``retry_steps`` more from
     their second-best start.  ``progress=True`` shows a progress bar.
+    ``compile_for`` chooses XLA's options for the solver's programs:
+    ``"compile"`` (quicker to compile, about as quick to run), ``"run"``
+    (XLA's defaults) or ``"auto"``: ``"compile"`` for a batch of at most
+    ``QUICK_COMPILE_UP_TO`` (32,768) problems.  A batch fitted in blocks
+    (``fit_in_blocks``) should be given the choice for its whole size.
     """
     started = time.perf_counter()
     if not isinstance(problems, Problems):
@@ -75,6 +82,7 @@ def fit_batch(
         raise ValueError(f"model has {model.channels} channel(s), the data {problems.channels}")
     if not len(problems):
         raise ValueError("an empty batch")
+    compiler_options = program_options(compile_for, len(problems))
     fix = {k: float(v) for k, v in check_names("fix", fix, model).items()}
     limits = bounds_for(model, check_names("bounds", bounds, model))
     for name, value in fix.items():
@@ -102,7 +110,15 @@ def fit_batch(
             )
         second = best
     u0 = unbounded_rows(layout, best)
-    solve = partial(solve_phased, chunk=chunk_size, block=block_size, rtol=rtol, atol=atol, first=int(first_steps))
+    solve = partial(
+        solve_phased,
+        chunk=chunk_size,
+        block=block_size,
+        rtol=rtol,
+        atol=atol,
+        first=int(first_steps),
+        compiler_options=compiler_options,
+    )
     bar = _progress_bar(len(problems), f"fit {model.name}") if progress else None
     try:
         u, result, steps, cost, gram = solve(layout, u0, problems, max_steps=int(max_steps), progress=bar)
@@ -167,6 +183,7 @@ def fit_batch(
         "seconds": seconds,
         "chunk_size": chunk_size,
         "devices": len(jax.devices()),
+        "compiled_for": "compile" if compiler_options else "run",
     }
     return BatchResult(
         model, problems.loss, model.param_names, values, stderr, status, steps, cost, dof, best, statistics

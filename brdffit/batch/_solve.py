@@ -16,6 +16,7 @@ import optimistix as optx
 from .. import devices
 from .._choices import DEFAULT_CHUNK  # noqa: F401 — JAX-free, for the CLI's default
 from .._compat import result_index
+from .._xla import cpu_compiler_options
 from ..fitting._layout import Layout, residual_function, residuals_at
 from ..fitting._lm import levenberg_marquardt
 from ._problems import Problems
@@ -28,6 +29,11 @@ CONTINUATION_CHUNK = 32
 BATCH_RTOL = 1e-7
 BATCH_ATOL = 1e-7
 DEFAULT_BLOCK = 16384
+# fit_batch(compile_for="auto"): the batch's programs are compiled quickly (the single fit's XLA
+# options) up to this many problems.  Above it, XLA's defaults: their faster run pays for the
+# longer compilation (benchmarks/bench_batch_compile.py).
+COMPILE_FOR = ("auto", "compile", "run")
+QUICK_COMPILE_UP_TO = 32_768
 # A problem that did not converge with a coordinate past these (a value within ~1e-4 of the
 # span from its bound) is solved again with that parameter held at the bound; the held
 # solution is kept only if its cost is no worse.
@@ -57,7 +63,6 @@ def _held_residual_function(layout: Layout):
     return partial(_held_residuals, layout=layout)
 
 
-@partial(jax.jit, static_argnums=(0, 3, 4, 5))
 def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
     """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
 
@@ -82,6 +87,28 @@ def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps:
     return jax.lax.map(lambda chunk: jax.vmap(one)(*chunk), (u0, args))
 
 
+@lru_cache(maxsize=4)
+def _chunks_program(compiler_options: tuple):
+    """``_solve_chunks`` jitted with these XLA options (pairs; ``()``: XLA's defaults)."""
+    return jax.jit(_solve_chunks, static_argnums=(0, 3, 4, 5), compiler_options=dict(compiler_options) or None)
+
+
+def program_options(compile_for: str, count: int) -> tuple:
+    """The XLA options of a batch of ``count`` problems' solver, as pairs (``()``: XLA's defaults).
+
+    ``compile_for`` is ``"auto"``, ``"compile"`` or ``"run"``.  ``"compile"`` uses the single
+    fit's options (``brdffit/_xla.py``: XLA:CPU's loop emitters), which compile the batch's LM
+    programs in 65–75 % of the time and run them within about 10 % of XLA's defaults
+    (``benchmarks/bench_batch_compile.py``); ``"run"`` keeps XLA's defaults.  ``"auto"`` chooses
+    ``"compile"`` up to ``QUICK_COMPILE_UP_TO`` problems, where compilation is most of the fit.
+    """
+    if compile_for not in COMPILE_FOR:
+        raise ValueError(f"compile_for must be one of {', '.join(COMPILE_FOR)}, not {compile_for!r}")
+    if compile_for == "run" or (compile_for == "auto" and count > QUICK_COMPILE_UP_TO):
+        return ()
+    return tuple(sorted((cpu_compiler_options() or {}).items()))
+
+
 def _final_normal_matrix(layout: Layout, solution):
     """JᵀJ in natural coordinates from the Jacobian LM holds at its solution (no new model evaluation).
 
@@ -101,12 +128,14 @@ def _final_normal_matrix(layout: Layout, solution):
     return jnp.where(jnp.all(jnp.isfinite(gram)), gram, jnp.nan)
 
 
-def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int):
+def _solve_on_devices(
+    layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int, compiler_options: tuple = ()
+):
     """``_solve_chunks`` with the chunks dealt over every device (``over_devices``); numpy outputs."""
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
         mesh = devices.mesh("problem")
         sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
-        out = _solve_chunks(
+        out = _chunks_program(compiler_options)(
             layout,
             jax.device_put(u0, sharding),
             tuple(jax.device_put(a, sharding) for a in args),
@@ -115,13 +144,17 @@ def _solve_on_devices(layout: Layout, u0: np.ndarray, args, rtol: float, atol: f
             max_steps,
         )
         return tuple(np.asarray(jax.experimental.multihost_utils.process_allgather(a, tiled=True)) for a in out)
-    return over_devices(_chunk_solver(layout, rtol, atol, max_steps), u0, args)
+    # over several devices the solver is traced inside over_devices' one program, which takes the options
+    inner = () if len(jax.local_devices()) > 1 else compiler_options
+    solver = _chunk_solver(layout, rtol, atol, max_steps, inner)
+    return over_devices(solver, u0, args, compiler_options=compiler_options)
 
 
 @lru_cache(maxsize=256)
-def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int):
+def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int, compiler_options: tuple):
     """``_solve_chunks`` of (u0, args), one object per setting (so that ``_spmd`` caches it)."""
-    return lambda u0, args: _solve_chunks(layout, u0, args, rtol, atol, max_steps)
+    program = _chunks_program(compiler_options)
+    return lambda u0, args: program(layout, u0, args, rtol, atol, max_steps)
 
 
 @lru_cache(maxsize=64)
@@ -158,6 +191,7 @@ def _run(
     holds,
     progress=None,
     whole=False,
+    compiler_options: tuple = (),
 ):
     """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
 
@@ -186,7 +220,9 @@ def _run(
 
         u, status, steps, cost, gram = (
             a.reshape(size, *a.shape[2:])
-            for a in _solve_on_devices(layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps)
+            for a in _solve_on_devices(
+                layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps, compiler_options
+            )
         )
         count = min(block, total - begin)
         done = slice(begin, begin + count)

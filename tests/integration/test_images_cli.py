@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from brdffit._xla import cpu_compiler_options
 from brdffit.cli import main
 from brdffit.svbrdf import Emitter, load_stack, read_exr, read_stack, stack_geometry, texel_positions, write_exr
 
@@ -54,6 +55,8 @@ def test_maps_exr_channels_and_json(fitted):
     description = json.loads((fitted / "maps" / "maps.json").read_text())
     assert description["model"] == "beckmann" and description["parameters"] == ["kd", "ks", "sigma"]
     assert description["status_counts"]["converged"] == 64 * 64
+    # 4,096 texels: compiled for a quick compilation (fit_batch's compile_for, chosen for the whole stack)
+    assert description["statistics"]["compiled_for"] == ("compile" if cpu_compiler_options() else "run")
     assert {p.name for p in (fitted / "maps" / "previews").iterdir()} == {"kd.png", "ks.png", "sigma.png", "status.png"}
 
 

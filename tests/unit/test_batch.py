@@ -12,8 +12,9 @@ import pytest
 
 import brdffit
 import data_synth
-from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA
-from brdffit.batch._solve import _bucket
+from brdffit._xla import cpu_compiler_options
+from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA, QUICK_COMPILE_UP_TO
+from brdffit.batch._solve import _bucket, program_options
 
 TRUTHS = [
     {"kd": 0.20, "ks": 0.60, "sigma": 0.15},
@@ -145,6 +146,22 @@ def test_bad_input_is_named():
         )
     with pytest.raises(ValueError, match="starts must be"):
         brdffit.fit_batch([m], "beckmann", starts=np.ones((2, 3)))
+
+
+def test_compiled_for_compilation_or_for_run_the_fits_agree(padded, batch_result):
+    """A small batch is compiled with the single fit's quick options ("auto"); XLA's defaults
+    ("run", what a batch over QUICK_COMPILE_UP_TO problems gets) fit the same values."""
+    quick = "compile" if cpu_compiler_options() else "run"  # "run" where XLA refuses the options
+    assert batch_result.statistics["compiled_for"] == quick
+    assert program_options("auto", QUICK_COMPILE_UP_TO) == program_options("compile", 1)
+    assert program_options("auto", QUICK_COMPILE_UP_TO + 1) == program_options("run", 1) == ()
+    run = brdffit.fit_batch(padded, "beckmann", chunk_size=2, compile_for="run")
+    assert run.statistics["compiled_for"] == "run"
+    np.testing.assert_array_equal(run.status, batch_result.status)
+    np.testing.assert_allclose(run.values, batch_result.values, rtol=1e-8)
+    np.testing.assert_allclose(run.stderr, batch_result.stderr, rtol=1e-6)
+    with pytest.raises(ValueError, match="compile_for must be one of auto, compile, run, not 'fast'"):
+        brdffit.fit_batch(padded, "beckmann", compile_for="fast")
 
 
 def test_buckets_bound_compilations_and_padding():
