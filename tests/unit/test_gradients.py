@@ -12,7 +12,7 @@ import pytest
 
 import brdffit
 from brdffit.geometry import direction
-from tests.conftest import ALL_MODELS
+from tests.conftest import ALL_MODELS, quick_jit
 
 MODELS = list(ALL_MODELS) + ["beckmann+beckmann", "ggx+blinn_phong"]
 
@@ -42,11 +42,11 @@ def test_grad_matches_central_differences(name, channels, rng):
     theta_o[: n // 2] = theta_i[: n // 2] + rng.normal(0, 0.1, n // 2)
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
 
-    @jax.jit  # one compilation for every evaluation below, not one per operation
-    def objective(p):
+    def log_sum(p):
         return jnp.sum(jnp.log1p(model.brdf(p, wi, wo)))
 
-    grads = jax.jit(jax.grad(objective))(params)
+    objective = quick_jit(log_sum)  # one compilation for every evaluation below, not one per operation
+    grads = quick_jit(jax.grad(log_sum))(params)
     for key, value in params.items():
         step = 1e-6 * max(abs(float(value)), 1e-3)
         plus = dict(params, **{key: value + step})
@@ -103,7 +103,7 @@ def test_no_nan_in_values_or_gradients(name, where, rng):
     wi, wo = jnp.asarray(wi), jnp.asarray(wo)
 
     # one compiled program for the values and both gradients: one compilation, not three
-    @jax.jit
+    @quick_jit
     def values_and_gradients(params, wi, wo):
         per_sample = jax.vmap(jax.grad(lambda p, a, b: model.brdf(p, a, b)), in_axes=(None, 0, 0))
         directional = jax.vmap(jax.grad(lambda a, b: model.brdf(params, a, b), argnums=(0, 1)))
@@ -144,7 +144,7 @@ def test_fitting_path_has_the_same_values_and_derivatives(name, channels, rng):
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
 
     # one compiled program for every comparison below: one compilation, not one per transform
-    @jax.jit
+    @quick_jit
     def both_paths(params, wi, wo):
         values = model.brdf_for_fitting(params, wi, wo), model.brdf(params, wi, wo)
         jacobians = [
