@@ -62,12 +62,14 @@ class _Jit:
     """
 
     def __init__(self, function, kwargs):
+        # the name and docstring only: a wrapped function's __dict__ (jax.grad of another _Jit carries
+        # that one's) would replace the attributes below
+        update_wrapper(self, function, updated=())
         self._function = function
         self._kwargs = kwargs
         static = kwargs.get("static_argnums", ())
         self._static = (static,) if isinstance(static, int) else tuple(static)
         self._top = self._nested = None
-        update_wrapper(self, function)
 
     def __call__(self, *args, **kwargs):
         from . import _caches

@@ -45,6 +45,16 @@ def test_same_numbers_at_top_level_and_when_inlined(rng, no_stored_exports):
     assert ours.__name__ == "_program"
 
 
+def test_a_transform_of_a_jitted_function_is_jitted_as_itself(no_stored_exports):
+    """``jit(jax.grad(f))`` of a brdffit-jitted ``f`` is the gradient (``jax.grad`` copies ``f``'s attributes
+    onto its wrapper; they must not replace the new function's)."""
+    square = _xla.jit(lambda p: jnp.sum(p["a"] ** 2) + 3.0 * p["b"])
+    x = {"a": jnp.arange(3.0), "b": jnp.asarray(1.0)}
+    gradient = _xla.jit(jax.grad(square))(x)
+    np.testing.assert_array_equal(gradient["a"], [0.0, 2.0, 4.0])
+    assert float(gradient["b"]) == 3.0
+
+
 def test_the_decorator_form():
     @partial(_xla.jit, static_argnums=1)
     def power(x, n):
