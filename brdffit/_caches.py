@@ -157,7 +157,7 @@ def call(function: Callable, key: str, *args, compiler_options: Callable[[], dic
     ``function`` must take and return arrays only and should call jitted
     code (it is called as it is when the cache is off, so a fresh lambda
     does not retrace); ``key`` must name it uniquely among functions with
-    the same source (e.g. ``layout_key`` in ``brdffit/fitting/_layout.py``).
+    the same source (e.g. from ``Layout.cache_key`` in ``brdffit/fitting/_layout.py``).
     ``compiler_options`` gives the XLA options the module is compiled with
     (``brdffit._xla.call_stored`` passes brdffit's).
     """

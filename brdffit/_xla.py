@@ -102,19 +102,26 @@ class _Jit:
         """The stored export's name for this function and static arguments; ``None`` when it cannot be named.
 
         Only a module-level function qualifies: a closure (or a partial) may hold data that its name
-        and the arguments' shapes do not describe.  A static argument's repr with an object address
-        differs between processes.
+        and the arguments' shapes do not describe.  A static argument is described by its
+        ``cache_key()`` where it has one (``Model``, ``Layout``), else by its repr; a description
+        with an object address differs between processes.
         """
         qualname = getattr(self._function, "__qualname__", None)
         if qualname is None or "<locals>" in qualname or getattr(self._function, "__closure__", None):
             return None
-        described = repr(tuple(args[i] for i in self._static if i < len(args)))
+        described = ", ".join(_describe(args[i]) for i in self._static if i < len(args))
         if _ADDRESS.search(described):
             return None
         return f"jit|{self._function.__module__}.{qualname}|{described}"
 
 
 _ADDRESS = re.compile(r" at 0x[0-9a-fA-F]+")
+
+
+def _describe(value) -> str:
+    """A static argument as the same text in every process: its ``cache_key()``, else its repr."""
+    key = getattr(value, "cache_key", None)
+    return f"{type(value).__name__}({key()})" if callable(key) else repr(value)
 
 
 def call_stored(function, key: str, *args):

@@ -64,6 +64,13 @@ class Layout:
                 out[f"w_{k}"] = weights[k]
         return out
 
+    def cache_key(self) -> str:
+        """The layout as text that is the same in every process (``Model.cache_key``, then the
+        coordinates): part of the name of its stored compiled programs (``brdffit._xla``)."""
+        return (
+            f"{self.model.cache_key()}|{self.free}|{self.fixed}|{self.weights_free}|{self.logarithmic}|{self.natural}"
+        )
+
     def unbounded(self, values: Mapping[str, float]) -> np.ndarray:
         if self.natural:
             return np.asarray(natural_vector(self, values, xp=np), float)
@@ -103,15 +110,6 @@ def residuals_at(params, args, layout: Layout):
     wi, wo, y, factor, offset, slope = args
     prediction = layout.model.brdf_for_fitting(params, wi, wo).reshape(y.shape)
     return residual_vector(prediction, y, factor, offset, slope, layout.logarithmic)
-
-
-def layout_key(layout: Layout) -> str:
-    """A description of a layout that is the same in every process (its repr holds function addresses)."""
-    model = layout.model
-    return (
-        f"{model.name}|{model.channels}|{model.options}|{layout.free}|{layout.fixed}|{layout.weights_free}|"
-        f"{layout.logarithmic}|{layout.natural}"
-    )
 
 
 @lru_cache(maxsize=512)

@@ -27,7 +27,7 @@ from ..data import Measurements
 from ..models import Model, get
 from ..params import transform_for
 from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
-from ._layout import Layout, jacobian_and_prediction, layout_key, natural_vector, params_at, residual_function
+from ._layout import Layout, jacobian_and_prediction, natural_vector, params_at, residual_function
 from ._residuals import LOSSES, default_loss, metrics, padded_args, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
 from ._solver import (
@@ -70,7 +70,7 @@ def _solve(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
     residuals = residual_function(layout)
     return call_stored(
         lambda u, a: solve_batch(residuals, u, a, rtol, atol, max_steps),
-        f"solve|{layout_key(layout)}|{rtol}|{atol}|{max_steps}",
+        f"solve|{layout.cache_key()}|{rtol}|{atol}|{max_steps}",
         u0,
         args,
     )
@@ -142,14 +142,7 @@ def fit_model(
     # best one then continues, alone, up to max_steps.
     screen = min(max_steps, SCREEN_STEPS)
     speculative = not model.is_mixture  # a mixture's lobes may be relabelled before its covariance
-    screened = jax.device_get(
-        call_stored(
-            partial(_screen, layout, rtol, atol, screen, speculative),
-            f"screen|{layout_key(layout)}|{rtol}|{atol}|{screen}|{speculative}",
-            u0,
-            args,
-        )
-    )
+    screened = jax.device_get(_screen(layout, rtol, atol, screen, speculative, u0, args))
     solutions, results, steps, costs, best_values = screened[:5]
     finite = np.isfinite(costs)
     if not finite.any():
@@ -283,12 +276,7 @@ def _summarise(
     if evaluated is not None and not at_bound:
         jac, prediction = evaluated[1:]
     else:
-        jac, prediction = (
-            np.asarray(a)
-            for a in call_stored(
-                partial(jacobian_and_prediction, natural), f"jacobian|{layout_key(natural)}", jnp.asarray(q), args
-            )
-        )
+        jac, prediction = (np.asarray(a) for a in jacobian_and_prediction(natural, jnp.asarray(q), args))
     if names_q:
         covariance = covariance_from_jacobian(jac, cost / dof if covariance_scaled else 1.0)
     else:

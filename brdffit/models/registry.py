@@ -219,6 +219,12 @@ class Model:
         object.__setattr__(self, "param_specs", tuple(specs))
 
     # -- description -------------------------------------------------------
+    def cache_key(self) -> str:
+        """What the model's compiled programs depend on, as text that is the same in every process:
+        part of the name of its stored compiled programs (``brdffit._xla``).  A lobe is named by
+        its registered name; the options and the channels' wavelengths follow."""
+        return f"{self.name}|{self.channels}|{self.options}|{self.wavelengths}"
+
     @property
     def name(self) -> str:
         return "+".join(lobe.name for lobe in self.lobes)

@@ -55,6 +55,21 @@ def test_a_transform_of_a_jitted_function_is_jitted_as_itself(no_stored_exports)
     assert float(gradient["b"]) == 3.0
 
 
+def test_models_and_layouts_name_their_stored_programs_by_cache_key():
+    from brdffit.fitting._layout import Layout
+    from brdffit.fitting._single import _screen
+    from brdffit.models import get
+
+    mono, rgb = get("beckmann"), get("beckmann", channels=3)
+    spectral = [get("beckmann", wavelengths=w) for w in ((450.0, 550.0, 650.0), (450.0, 550.0, 700.0))]
+    keys = {m.cache_key() for m in (mono, rgb, get("beckmann", masking="correlated"), *spectral)}
+    assert len(keys) == 5  # channels, options and wavelengths all tell the programs apart
+    layout = Layout(mono, (("sigma", "log", 1e-3, 2.0),), (("kd", 0.1), ("ks", 0.5)), False, True)
+    key = _screen._export_key((layout, 1e-10, 1e-12, 40, True, np.zeros((1, 1)), ()))
+    assert key == f"jit|brdffit.fitting._single._screen|Layout({layout.cache_key()}), 1e-10, 1e-12, 40, True"
+    assert " at 0x" not in key
+
+
 def test_the_decorator_form():
     @partial(_xla.jit, static_argnums=1)
     def power(x, n):
