@@ -10,9 +10,14 @@ data, the JSON results, PNG plots and the posterior report (``posterior/``).
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
 from pathlib import Path
+
+import jax
 
 from .fitting import compare
 from .io import write_csv
@@ -60,19 +65,26 @@ def run_demo(
         f"demo: sampling the posterior of the best model, {best.model.name} "
         f"({POSTERIOR_WALKERS} walkers, blocks of steps until the chain has converged)"
     )
-    post = posterior(
-        measurements,
-        best.model,
-        fit=best,
-        walkers=POSTERIOR_WALKERS,
-        steps=POSTERIOR_STEPS,
-        seed=seed,
-        progress=progress,
-    )
-    say(post.report())
-    elapsed = time.perf_counter() - start
-
-    with atomic_folder(out, overwrite=force) as staging:
+    best_three = comparison.ranking[:3]
+    with atomic_folder(out, overwrite=force) as staging, ExitStack() as background:
+        drawing = None
+        if workers > 1:
+            # the sampler keeps one core (its calls are short); the fits' figures need only the fits,
+            # so a second process draws them on the other core meanwhile
+            pool = background.enter_context(ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")))
+            cache_dir = jax.config.jax_compilation_cache_dir
+            drawing = pool.submit(draw_fit_figures, measurements, best_three, staging, cache_dir)
+        post = posterior(
+            measurements,
+            best.model,
+            fit=best,
+            walkers=POSTERIOR_WALKERS,
+            steps=POSTERIOR_STEPS,
+            seed=seed,
+            progress=progress,
+        )
+        say(post.report())
+        elapsed = time.perf_counter() - start
         write_csv(measurements, staging / "measurements.csv")
         write_json(
             {"truth": {"model": TRUTH_MODEL, "params": TRUTH}, "seconds": elapsed, **comparison.to_dict()},
@@ -80,16 +92,30 @@ def run_demo(
         )
         for rank, result in enumerate(comparison.ranking, 1):
             write_json(result.to_dict(), staging / f"fit_{rank:02d}_{result.model.name}.json")
-        best_three = comparison.ranking[:3]
-        plot_fit_slices(
-            measurements.select(measurements.in_plane()),
-            best_three,
-            staging / "slices_best3.png",
-            title="brdffit demo: the three best models over the in-plane data",
-        )
-        for rank, result in enumerate(best_three, 1):
-            plot_fit_slices(measurements, [result], staging / f"slices_{rank}_{result.model.name}.png")
         write_posterior_report(post, measurements, staging / "posterior")
         text = f"{comparison.table()}\n\nbest model:\n{comparison.best.report()}\n\n{post.report()}\n"
         (staging / "report.txt").write_text(text, encoding="utf-8")
+        if drawing is None:
+            draw_fit_figures(measurements, best_three, staging)
+        else:
+            drawing.result()
     return comparison, elapsed
+
+
+def draw_fit_figures(measurements, best_three, folder: Path, cache_dir: str | None = None) -> None:
+    """The in-plane slices of the three best fits together, then of each alone (PNGs in ``folder``).
+
+    ``cache_dir``: JAX's compilation cache of the process that started this one.
+    """
+    if cache_dir:
+        from . import _caches
+
+        _caches.use_compilation_cache(cache_dir)
+    plot_fit_slices(
+        measurements.select(measurements.in_plane()),
+        best_three,
+        folder / "slices_best3.png",
+        title="brdffit demo: the three best models over the in-plane data",
+    )
+    for rank, result in enumerate(best_three, 1):
+        plot_fit_slices(measurements, [result], folder / f"slices_{rank}_{result.model.name}.png")

@@ -177,6 +177,8 @@ def test_demo_writes_a_report_folder_and_refuses_to_overwrite_it(tmp_path, capsy
     assert code == 0 and "best model: beckmann+beckmann" in stdout
     names = {p.name for p in out.iterdir()}
     assert {"report.txt", "ranking.json", "measurements.csv", "slices_best3.png", "posterior"} <= names
+    # the fits' figures, drawn by a second process while the posterior is sampled
+    assert {"slices_1_beckmann+beckmann.png", "slices_2_beckmann.png"} <= names
     ranking = json.loads((out / "ranking.json").read_text())
     assert [r["model"] for r in ranking["ranking"]] == ["beckmann+beckmann", "beckmann"]
     assert ranking["truth"]["model"] == "beckmann+beckmann"
