@@ -108,21 +108,9 @@ def main(argv=None) -> None:
                     f"{same_status:,} have the same status"
                 )
                 baseline = 'the same batch with compile_for="run" (XLA\'s defaults)'
-                figures.append(
-                    compared(
-                        f"{case}: first fit",
-                        ours["first"],
-                        "s",
-                        baseline,
-                        theirs["first"],
-                        theirs["first"] / ours["first"],
-                    )
-                )
-                figures.append(
-                    compared(
-                        f"{case}: warm fit", ours["warm"], "s", baseline, theirs["warm"], theirs["warm"] / ours["warm"]
-                    )
-                )
+                for label, key in (("first fit", "first"), ("warm fit", "warm")):
+                    ratio = theirs[key] / ours[key]
+                    figures.append(compared(f"{case}: {label}", ours[key], "s", baseline, theirs[key], ratio))
                 notes.append(
                     note(
                         f"{case}: backend compilation, compile / run",
