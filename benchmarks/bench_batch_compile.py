@@ -97,8 +97,10 @@ def main(argv=None) -> None:
                 values, stderr = (np.asarray(default[k], float) for k in ("values", "stderr"))
                 # in units of the default fit's standard error: a texel on a flat ridge (CT's ks–f0) may stop
                 # at another point of it within LM's tolerance
-                z = np.abs(np.asarray(quick["values"], float) - values) / np.where(stderr > 0, stderr, np.inf)
+                usable = np.isfinite(stderr) & (stderr > 0)
+                z = np.abs(np.asarray(quick["values"], float) - values) / np.where(usable, stderr, np.inf)
                 differ = int(np.sum(np.nanmax(z, axis=1) > 0.01))
+                unmeasured = int(np.sum(~usable.all(axis=1)))
                 same_status = int(np.sum(np.asarray(quick["status"]) == np.asarray(default["status"])))
                 case = f"{model}, {size * size:,} texels"
                 print(
@@ -117,8 +119,11 @@ def main(argv=None) -> None:
                         f"{ours['compile']:.2f} / {theirs['compile']:.2f} s",
                     )
                 )
-                notes.append(note(f"{case}: texels whose values differ by more than 0.01 standard error", differ))
+                notes.append(
+                    note(f"{case}: texels whose values differ by more than 0.01 of a finite standard error", differ)
+                )
                 notes.append(note(f"{case}: texels of the same status", same_status))
+                notes.append(note(f"{case}: texels with a parameter of no standard error (not compared)", unmeasured))
     notes.append(note("fresh processes per case and variant (median)", args.runs))
     Run(
         "bench_batch_compile",

@@ -3,11 +3,12 @@
     python benchmarks/bench_demo.py [--runs 3]
 
 Each run is a fresh process with its own empty ``HOME`` (so empty compilation
-caches and stored programs), running ``brdffit.demo.run_demo`` as ``brdffit demo``
-does (two worker processes for the fits), with its phases timed: the fits and
-ranking (``compare``), the posterior of the best model (``posterior``), and
-the rest (the report folder: figures, the posterior's report).  One more run
-reuses the last ``HOME``: the demo with warm caches.  The target is the one of
+caches and stored programs), running ``brdffit demo`` (two worker processes for
+the fits), with its phases timed: the fits and ranking (``compare``), the
+posterior of the best model (``posterior``, the fits' figures drawn beside it),
+and the rest (the posterior's report).  One more run
+reuses the last ``HOME``: the demo with warm caches.  The demo runs through the CLI's
+``main``, so its caches and CPU devices are set up as ``brdffit demo`` sets them.  The target is the one of
 issue 17: the demo within 20 s from empty caches on this machine.  The notes
 give the posterior's steps and the process's backend compilation time.
 """
@@ -53,10 +54,13 @@ demo.posterior = timed("posterior", demo.posterior)
 
 if __name__ == "__main__":
     imported = time.perf_counter() - started
-    comparison, _ = demo.run_demo(Path(sys.argv[1]), force=True, say=lambda line: None)
+    from brdffit.cli import main
+
+    assert main(["demo", "--out", sys.argv[1], "--force", "--quiet"]) == 0
     summary = json.loads((Path(sys.argv[1]) / "posterior" / "summary.json").read_text())
+    ranking = json.loads((Path(sys.argv[1]) / "ranking.json").read_text())
     print(json.dumps({
-        "import": imported, **phases, "best": comparison.best.model.name,
+        "import": imported, **phases, "best": ranking["ranking"][0]["model"],
         "steps": summary["diagnostics"].get("steps"), "converged": summary["diagnostics"]["converged"],
     }))
 """
@@ -117,8 +121,8 @@ def main(argv=None) -> None:
         ),
         alone("  of which: start-up (import brdffit.demo)", median["import"], "s"),
         alone("  of which: fitting and ranking the 11 models (2 processes)", median["fits"], "s"),
-        alone("  of which: the best model's posterior (one core)", median["posterior"], "s"),
-        alone("  of which: the report folder (figures, posterior report)", median["rest"], "s"),
+        alone("  of which: the best model's posterior (the fits' figures drawn beside it)", median["posterior"], "s"),
+        alone("  of which: the rest of the report folder (the posterior's report)", median["rest"], "s"),
         alone("brdffit demo with warm caches (whole process)", warm["wall"], "s"),
     ]
     notes = [

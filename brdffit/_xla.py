@@ -5,8 +5,9 @@ programs of a single fit (a vmapped ``while_loop`` around optimistix's step,
 with the model's forward and tangent passes) than its older loop emitters.
 Compilation is most of a first fit, of ``brdffit demo`` and of the test
 suite, so the single-fit programs (``brdffit.fit``, its starts, ``evaluate``)
-are compiled without them.  The price is a slower warm fit, so the batched
-fits, whose run time dominates, keep XLA's defaults, and
+are compiled without them.  The price is a slower warm fit, so a batch large
+enough for its run time to dominate keeps XLA's defaults (``fit_batch``'s
+``compile_for``; ``benchmarks/bench_batch_compile.py``), and
 ``BRDFFIT_XLA_DEFAULTS=1`` gives the defaults everywhere (for a long session
 of many fits of one model).  ``python benchmarks/bench_compile.py`` measures
 both (``docs/performance.md``).
@@ -57,8 +58,9 @@ class _Jit:
     XLA takes compiler options only for a top-level program: called while another function is
     traced (inside ``_screen``, say), the same function is jitted without them and inlined.
     A top-level call goes through the CLI's stored exports (``brdffit/_caches.py``) when they are
-    on and the static arguments describe themselves the same way in every process (their repr holds
-    no object address), so a warm CLI process loads the program instead of tracing it.
+    on and the static arguments describe themselves the same way in every process (by their
+    ``cache_key()``, or a repr with no object address), so a warm CLI process loads the program
+    instead of tracing it.
     """
 
     def __init__(self, function, kwargs):

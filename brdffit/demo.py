@@ -45,7 +45,11 @@ def run_demo(
     workers: int = 2,
     progress: bool = False,
 ):
-    """Synthesize, fit every model, rank, and write the report folder ``out`` atomically."""
+    """Synthesize, fit every model, rank, and write the report folder ``out`` atomically.
+
+    With ``workers`` > 1 the fits, and the fits' figures, run in spawned processes: a script
+    that calls this needs an ``if __name__ == "__main__":`` guard (see ``brdffit.compare``).
+    """
     import data_synth
 
     out = Path(out)

@@ -57,8 +57,9 @@ import brdffit  # noqa: E402
 def quick_jit(function):
     """``jax.jit`` with the XLA options of brdffit's single-fit programs (``brdffit/_xla.py``).
 
-    The programs a fit runs are compiled this way, and XLA:CPU compiles them in about
-    three quarters of the time its defaults take: for tests that compile one program per case.
+    The programs a fit runs are compiled this way, and XLA:CPU compiles them more quickly
+    than with its defaults (``benchmarks/bench_compile.py``): for tests that compile one
+    program per case.
     """
     from brdffit._xla import cpu_compiler_options
 

@@ -18,8 +18,8 @@ the same residuals as ``brdffit.fit``, but over a padded batch:
 4. **Blocks**: batches are streamed through in blocks of ``block_size``
    problems (one compiled shape, a progress bar), so memory is bounded.
 5. **Compilation**: a batch of up to ``QUICK_COMPILE_UP_TO`` problems is
-   compiled with the single fit's XLA options (quicker to compile, slower to
-   run); a larger one with XLA's defaults (``compile_for``).
+   compiled with the single fit's XLA options (quicker to compile, may run
+   more slowly); a larger one with XLA's defaults (``compile_for``).
 
 Batches run on every device JAX sees: each block's chunks are split over
 the local devices with ``jax.shard_map``, one program per device (one

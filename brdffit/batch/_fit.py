@@ -66,9 +66,9 @@ def fit_batch(
     the first pass; non-converged problems get ``retry_steps`` more from
     their second-best start.  ``progress=True`` shows a progress bar.
     ``compile_for`` chooses XLA's options for the solver's programs:
-    ``"compile"`` (quicker to compile, about as quick to run), ``"run"``
+    ``"compile"`` (quicker to compile, may run more slowly), ``"run"``
     (XLA's defaults) or ``"auto"``: ``"compile"`` for a batch of at most
-    ``QUICK_COMPILE_UP_TO`` (32,768) problems.  A batch fitted in blocks
+    ``QUICK_COMPILE_UP_TO`` (4,096) problems.  A batch fitted in blocks
     (``fit_in_blocks``) should be given the choice for its whole size.
     """
     started = time.perf_counter()

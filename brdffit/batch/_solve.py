@@ -30,10 +30,11 @@ BATCH_RTOL = 1e-7
 BATCH_ATOL = 1e-7
 DEFAULT_BLOCK = 16384
 # fit_batch(compile_for="auto"): the batch's programs are compiled quickly (the single fit's XLA
-# options) up to this many problems.  Above it, XLA's defaults: their faster run pays for the
-# longer compilation (benchmarks/bench_batch_compile.py).
+# options) up to this many problems.  In benchmarks/bench_batch_compile.py the quick options gave the
+# quicker first fit at 1,024 problems in every run, but a Cook–Torrance batch of 16,384 sometimes ran
+# much slower with them: above this size XLA's defaults, as before, since there the run dominates.
 COMPILE_FOR = ("auto", "compile", "run")
-QUICK_COMPILE_UP_TO = 32_768
+QUICK_COMPILE_UP_TO = 4_096
 # A problem that did not converge with a coordinate past these (a value within ~1e-4 of the
 # span from its bound) is solved again with that parameter held at the bound; the held
 # solution is kept only if its cost is no worse.
@@ -98,8 +99,8 @@ def program_options(compile_for: str, count: int) -> tuple:
 
     ``compile_for`` is ``"auto"``, ``"compile"`` or ``"run"``.  ``"compile"`` uses the single
     fit's options (``brdffit/_xla.py``: XLA:CPU's loop emitters), which compile the batch's LM
-    programs in 65–75 % of the time and run them within about 10 % of XLA's defaults
-    (``benchmarks/bench_batch_compile.py``); ``"run"`` keeps XLA's defaults.  ``"auto"`` chooses
+    programs more quickly but may run them more slowly (``benchmarks/bench_batch_compile.py``,
+    ``docs/performance.md``); ``"run"`` keeps XLA's defaults.  ``"auto"`` chooses
     ``"compile"`` up to ``QUICK_COMPILE_UP_TO`` problems, where compilation is most of the fit.
     """
     if compile_for not in COMPILE_FOR:

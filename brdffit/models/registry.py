@@ -9,6 +9,7 @@ arrays (pytrees), so models are ``vmap``-able over parameters and directions.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import math
 import sys
@@ -221,9 +222,11 @@ class Model:
     # -- description -------------------------------------------------------
     def cache_key(self) -> str:
         """What the model's compiled programs depend on, as text that is the same in every process:
-        part of the name of its stored compiled programs (``brdffit._xla``).  A lobe is named by
-        its registered name; the options and the channels' wavelengths follow."""
-        return f"{self.name}|{self.channels}|{self.options}|{self.wavelengths}"
+        part of the name of its stored compiled programs (``brdffit._xla``).  The name, channels,
+        options and wavelengths, then a digest of the lobes' full description (implementation,
+        parameters), so that a hand-built lobe under a registered name is told apart."""
+        lobes = hashlib.sha256(repr(self.lobes).encode()).hexdigest()[:16]
+        return f"{self.name}|{self.channels}|{self.options}|{self.wavelengths}|{lobes}"
 
     @property
     def name(self) -> str:

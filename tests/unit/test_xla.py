@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import partial
 
 import jax
@@ -58,12 +59,14 @@ def test_a_transform_of_a_jitted_function_is_jitted_as_itself(no_stored_exports)
 def test_models_and_layouts_name_their_stored_programs_by_cache_key():
     from brdffit.fitting._layout import Layout
     from brdffit.fitting._single import _screen
-    from brdffit.models import get
+    from brdffit.models import Model, get
 
     mono, rgb = get("beckmann"), get("beckmann", channels=3)
     spectral = [get("beckmann", wavelengths=w) for w in ((450.0, 550.0, 650.0), (450.0, 550.0, 700.0))]
-    keys = {m.cache_key() for m in (mono, rgb, get("beckmann", masking="correlated"), *spectral)}
-    assert len(keys) == 5  # channels, options and wavelengths all tell the programs apart
+    # a hand-built lobe under a registered name (another implementation): another program
+    impostor = Model((replace(get("ggx").lobes[0], implementation="beckmann:beckmann_lobe"),))
+    keys = {m.cache_key() for m in (mono, rgb, get("beckmann", masking="correlated"), *spectral, get("ggx"), impostor)}
+    assert len(keys) == 7  # channels, options, wavelengths and the lobes' description all tell programs apart
     layout = Layout(mono, (("sigma", "log", 1e-3, 2.0),), (("kd", 0.1), ("ks", 0.5)), False, True)
     key = _screen._export_key((layout, 1e-10, 1e-12, 40, True, np.zeros((1, 1)), ()))
     assert key == f"jit|brdffit.fitting._single._screen|Layout({layout.cache_key()}), 1e-10, 1e-12, 40, True"
