@@ -40,7 +40,15 @@ from ._blocks import DEFAULT_BLOCK_PROBLEMS, fit_in_blocks
 from ._fit import fit_batch
 from ._problems import Problems, problems_from_arrays, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, STATUS, BatchResult, BatchStatus
-from ._solve import BATCH_ATOL, BATCH_RTOL, COMPILE_FOR, DEFAULT_BLOCK, DEFAULT_CHUNK, QUICK_COMPILE_UP_TO
+from ._solve import (
+    BATCH_ATOL,
+    BATCH_RTOL,
+    COMPILE_FOR,
+    DEFAULT_BLOCK,
+    DEFAULT_CHUNK,
+    QUICK_COMPILE_UP_TO,
+    compile_choice,
+)
 
 __all__ = [
     "fit_batch",
@@ -63,4 +71,5 @@ __all__ = [
     "DEFAULT_CHUNK",
     "COMPILE_FOR",
     "QUICK_COMPILE_UP_TO",
+    "compile_choice",
 ]

@@ -132,7 +132,7 @@ def fit_in_blocks(
     names the settings a resumed run must share (the problems' digest is added).
     ``report`` receives a line per block; ``progress=True`` shows a progress bar
     over the problems.  ``fit`` sees one block at a time, so give its
-    ``fit_batch`` the ``compile_for`` of the whole batch's size (``fit_batch``).
+    ``fit_batch`` the ``compile_for`` of the whole batch's size (``compile_choice``).
     """
     block_problems = int(block_problems)
     if block_problems < 1:

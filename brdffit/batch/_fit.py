@@ -69,7 +69,8 @@ def fit_batch(
     ``"compile"`` (quicker to compile, may run more slowly), ``"run"``
     (XLA's defaults) or ``"auto"``: ``"compile"`` for a batch of at most
     ``QUICK_COMPILE_UP_TO`` (4,096) problems.  A batch fitted in blocks
-    (``fit_in_blocks``) should be given the choice for its whole size.
+    (``fit_in_blocks``) should be given the choice for its whole size
+    (``compile_choice``).
     """
     started = time.perf_counter()
     if not isinstance(problems, Problems):

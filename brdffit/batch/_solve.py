@@ -94,18 +94,26 @@ def _chunks_program(compiler_options: tuple):
     return jax.jit(_solve_chunks, static_argnums=(0, 3, 4, 5), compiler_options=dict(compiler_options) or None)
 
 
+def compile_choice(compile_for: str, count: int) -> str:
+    """``"compile"`` or ``"run"``: ``compile_for`` for a batch of ``count`` problems, ``"auto"`` resolved
+    (``"compile"`` up to ``QUICK_COMPILE_UP_TO`` problems).  For ``fit_in_blocks``, give the whole
+    batch's count and pass the answer to each block's ``fit_batch``."""
+    if compile_for not in COMPILE_FOR:
+        raise ValueError(f"compile_for must be one of {', '.join(COMPILE_FOR)}, not {compile_for!r}")
+    if compile_for == "auto":
+        return "compile" if count <= QUICK_COMPILE_UP_TO else "run"
+    return compile_for
+
+
 def program_options(compile_for: str, count: int) -> tuple:
     """The XLA options of a batch of ``count`` problems' solver, as pairs (``()``: XLA's defaults).
 
     ``compile_for`` is ``"auto"``, ``"compile"`` or ``"run"``.  ``"compile"`` uses the single
     fit's options (``brdffit/_xla.py``: XLA:CPU's loop emitters), which compile the batch's LM
     programs more quickly but may run them more slowly (``benchmarks/bench_batch_compile.py``,
-    ``docs/performance.md``); ``"run"`` keeps XLA's defaults.  ``"auto"`` chooses
-    ``"compile"`` up to ``QUICK_COMPILE_UP_TO`` problems, where compilation is most of the fit.
+    ``docs/performance.md``); ``"run"`` keeps XLA's defaults.  ``"auto"``: ``compile_choice``.
     """
-    if compile_for not in COMPILE_FOR:
-        raise ValueError(f"compile_for must be one of {', '.join(COMPILE_FOR)}, not {compile_for!r}")
-    if compile_for == "run" or (compile_for == "auto" and count > QUICK_COMPILE_UP_TO):
+    if compile_choice(compile_for, count) == "run":
         return ()
     return tuple(sorted((cpu_compiler_options() or {}).items()))
 

@@ -58,7 +58,7 @@ def add_parser(commands, config_defaults=None) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..batch import DEFAULT_BLOCK_PROBLEMS, NO_DATA, NOT_CONVERGED, QUICK_COMPILE_UP_TO, fit_batch, fit_in_blocks
+    from ..batch import DEFAULT_BLOCK_PROBLEMS, NO_DATA, NOT_CONVERGED, compile_choice, fit_batch, fit_in_blocks
     from ..svbrdf import StackTexels, load_stack, write_maps
 
     out = Path(args.out)
@@ -86,8 +86,8 @@ def run(args) -> int:
                 f"channel(s); fitting {args.model} to {width * height:,} texels (loss {texels.loss})",
                 file=sys.stderr,
             )
-        # compiled for the whole stack's size, not a block's (fit_batch's compile_for="auto")
-        settings["compile_for"] = "compile" if width * height <= QUICK_COMPILE_UP_TO else "run"
+        # compiled for the whole stack's size, not a block's
+        settings["compile_for"] = compile_choice("auto", width * height)
         fingerprint = dict(model=args.model, loss=texels.loss, **settings, width=width, height=height)
         result = fit_in_blocks(
             texels,

@@ -13,7 +13,7 @@ import pytest
 import brdffit
 import data_synth
 from brdffit._xla import cpu_compiler_options
-from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA, QUICK_COMPILE_UP_TO
+from brdffit.batch import AT_BOUND, CONVERGED, NO_DATA, QUICK_COMPILE_UP_TO, compile_choice
 from brdffit.batch._solve import _bucket, program_options
 
 TRUTHS = [
@@ -155,6 +155,8 @@ def test_compiled_for_compilation_or_for_run_the_fits_agree(padded, batch_result
     assert batch_result.statistics["compiled_for"] == quick
     assert program_options("auto", QUICK_COMPILE_UP_TO) == program_options("compile", 1)
     assert program_options("auto", QUICK_COMPILE_UP_TO + 1) == program_options("run", 1) == ()
+    assert compile_choice("auto", QUICK_COMPILE_UP_TO) == "compile" and compile_choice("auto", 4097) == "run"
+    assert compile_choice("run", 1) == "run" and compile_choice("compile", 10**6) == "compile"
     run = brdffit.fit_batch(padded, "beckmann", chunk_size=2, compile_for="run")
     assert run.statistics["compiled_for"] == "run"
     np.testing.assert_array_equal(run.status, batch_result.status)
