@@ -54,15 +54,15 @@ def test_concurrent_processes_then_a_cache_over_its_limit(tmp_path):
         command = [sys.executable, "-m", "brdffit", "fit", str(data), "--model", model, "--json", str(out), "--quiet"]
         return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
-    # four processes at once on an empty cache: every one succeeds, none warns, all agree; beside them,
-    # in a folder of its own, the ggx run whose programs the capped folder must hold below
+    # three processes at once on an empty cache (more than the cores): every one succeeds, none warns, all
+    # agree; beside them, in a folder of its own, the ggx run whose programs the capped folder must hold below
     alone = tmp_path / "ggx_alone"
-    running = [fit("beckmann", tmp_path / f"fit{k}.json") for k in range(4)]
+    running = [fit("beckmann", tmp_path / f"fit{k}.json") for k in range(3)]
     running.append(fit("ggx", tmp_path / "ggx_alone.json", {**environment, "BRDFFIT_CACHE_DIR": str(alone)}))
     for process in running:
         out, err = process.communicate(timeout=600)
         assert process.returncode == 0 and err == "", err
-    values = [json.loads((tmp_path / f"fit{k}.json").read_text())["params"]["sigma"]["value"] for k in range(4)]
+    values = [json.loads((tmp_path / f"fit{k}.json").read_text())["params"]["sigma"]["value"] for k in range(3)]
     assert len(set(values)) == 1
     programs = _size(cache, "*-cache")
     assert programs > 0

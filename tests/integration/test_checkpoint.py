@@ -13,6 +13,7 @@ import pytest
 
 import brdffit
 import data_synth
+from brdffit.cli import main
 
 emcee = pytest.importorskip("emcee")
 
@@ -67,9 +68,8 @@ def test_a_killed_posterior_resumes_to_the_uninterrupted_chain(data_file, tmp_pa
     done = subprocess.run(_command(data_file, killed, "--resume"), capture_output=True, text=True)
     assert done.returncode in (0, 3), done.stderr
     assert f"resumed at step {saved} from the checkpoint" in done.stdout
-    whole = tmp_path / "whole.h5"
-    reference = subprocess.run(_command(data_file, whole), capture_output=True, text=True)
-    assert reference.returncode == done.returncode, reference.stderr
+    whole = tmp_path / "whole.h5"  # the uninterrupted run, in this process (the same program as the CLI's)
+    assert main(_command(data_file, whole)[3:]) == done.returncode
     resumed = emcee.backends.HDFBackend(str(killed), read_only=True)
     uninterrupted = emcee.backends.HDFBackend(str(whole), read_only=True)
     assert resumed.iteration == uninterrupted.iteration == 1500

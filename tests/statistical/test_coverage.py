@@ -12,7 +12,7 @@ sqrt(0.68·0.32/N).
   fails it about 1 % of the time.
 - Fast (N = 40, χ² only): the 1σ fraction within 68 % ± 3 sd and the 2σ
   fraction (95.4 %) ≥ 82 %.
-- Batched (2,000 problems, one ``fit_batch``): each parameter's 1σ fraction
+- Batched, slow (2,000 problems, one ``fit_batch``): each parameter's 1σ fraction
   within 68 % ± 3 sd (measured at 4,000 problems: 68.4–68.7 %).
 
 The ``relative`` loss is left out on purpose: dividing by the noisy y
@@ -64,6 +64,7 @@ def test_coverage_over_400_datasets(loss):
     assert np.all(np.abs(one - 0.68) <= 0.06), one
 
 
+@pytest.mark.slow  # fit_batch's stderr equals the single fit's: tests/unit/test_batch.py
 def test_batch_coverage_over_2000_problems():
     """fit_batch's stderr (from the Jacobian LM holds at its solution): ±1 stderr covers 68 % ± 3 sd.
 

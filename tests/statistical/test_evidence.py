@@ -4,7 +4,8 @@
   for each likelihood (with stderr, and with the sampled noise scale).
 - The stacking weights against ArviZ's where ArviZ's are well-posed, and
   against finite differences of their objective.
-- The ranking (issue #16's test): on data from a two-lobe truth the two-lobe
+- The ranking (issue #16's test; slow, and on short chains by the CLI in
+  ``tests/integration/test_evidence_cli.py``): on data from a two-lobe truth the two-lobe
   model wins by more than 4 standard errors of the difference; on one-lobe data
   the extra lobe is not preferred by more than 2; and the true model's p_loo is
   its number of parameters (Vehtari et al. 2017, §2: p_loo ≈ k for a
@@ -106,6 +107,7 @@ def two_lobe_evidence():
     return compare_posteriors(m, ["beckmann", "beckmann+beckmann"], steps=800, walkers=24, seed=1)
 
 
+@pytest.mark.slow  # the ranking on short chains: tests/integration/test_evidence_cli.py
 def test_two_lobe_data_prefer_the_two_lobe_model_by_more_than_four_standard_errors(two_lobe_evidence):
     rows = two_lobe_evidence.rows
     assert rows[0]["model"] == "beckmann+beckmann"
@@ -116,6 +118,7 @@ def test_two_lobe_data_prefer_the_two_lobe_model_by_more_than_four_standard_erro
     assert rows[0]["pareto_k_max"] < rows[0]["k_threshold"]
 
 
+@pytest.mark.slow  # the ranking on short chains: tests/integration/test_evidence_cli.py
 def test_one_lobe_data_do_not_prefer_an_extra_lobe_beyond_two_standard_errors():
     m = data_synth.synthesize(
         "beckmann", {"kd": 0.1, "ks": 0.8, "sigma": 0.2}, DESIGN, data_synth.Noise(relative=0.03), seed=5

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import runpy
 import subprocess
 import sys
 import textwrap
@@ -174,43 +175,39 @@ def test_buckets_bound_compilations_and_padding():
 
 
 SHARDED = textwrap.dedent("""
-    import os, sys, json
-    os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+    import os, sys
+    if __name__ == "__main__":  # as a script: two forced host devices (the flag must precede jax's start)
+        os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
     import jax, numpy as np
     import brdffit, data_synth
-    assert len(jax.devices()) == 2, jax.devices()
-    rng = np.random.default_rng(0)
-    design = data_synth.make_design("random", n=64, distribution="cosine", seed=1).limited(theta_max=85.0)
-    ms = [data_synth.synthesize("beckmann", {"kd": rng.uniform(0.05, 0.5), "ks": rng.uniform(0.2, 1.0),
-                                             "sigma": rng.uniform(0.08, 0.5)}, design,
-                                data_synth.Noise(relative=0.01), seed=s) for s in range(256)]
-    result = brdffit.fit_batch(ms, "beckmann", chunk_size=64)
-    np.save(sys.argv[1], np.concatenate([result.values, result.stderr, result.status[:, None]], axis=1))
-    print(result.statistics["devices"])
+
+    def fitted():
+        rng = np.random.default_rng(0)
+        design = data_synth.make_design("random", n=64, distribution="cosine", seed=1).limited(theta_max=85.0)
+        ms = [data_synth.synthesize("beckmann", {"kd": rng.uniform(0.05, 0.5), "ks": rng.uniform(0.2, 1.0),
+                                                 "sigma": rng.uniform(0.08, 0.5)}, design,
+                                    data_synth.Noise(relative=0.01), seed=s) for s in range(256)]
+        result = brdffit.fit_batch(ms, "beckmann", chunk_size=64)
+        values = np.concatenate([result.values, result.stderr, result.status[:, None]], axis=1)
+        return values, result.statistics["devices"]
+
+    if __name__ == "__main__":
+        assert len(jax.devices()) == 2, jax.devices()
+        values, devices = fitted()
+        np.save(sys.argv[1], values)
+        print(devices)
 """)
 
 
 def test_two_devices_equal_one(tmp_path):
-    """Sharded over two forced host devices (a subprocess: the flag must precede jax's start), with a timeout."""
+    """Sharded over two forced host devices (a subprocess, with a timeout) equals the test process's one device."""
     script = tmp_path / "sharded.py"
     script.write_text(SHARDED)
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-    outputs = {}
-    for label, flags in (("two", None), ("one", "--xla_force_host_platform_device_count=1")):
-        source = (
-            SHARDED
-            if flags is None
-            else SHARDED.replace(
-                'os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"',
-                f'os.environ["XLA_FLAGS"] = "{flags}"',
-            ).replace("== 2, jax.devices()", "== 1")
-        )
-        script.write_text(source)
-        out = tmp_path / f"{label}.npy"
-        run = subprocess.run(
-            [sys.executable, str(script), str(out)], env=env, capture_output=True, text=True, timeout=240
-        )
-        assert run.returncode == 0, run.stderr[-2000:]
-        assert run.stdout.strip() == ("2" if flags is None else "1")
-        outputs[label] = np.load(out)
-    np.testing.assert_allclose(outputs["two"], outputs["one"], rtol=1e-9, atol=1e-12)
+    out = tmp_path / "two.npy"
+    run = subprocess.run([sys.executable, str(script), str(out)], env=env, capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip() == "2"
+    one, devices = runpy.run_path(str(script), run_name="sharded")["fitted"]()
+    assert devices == 1
+    np.testing.assert_allclose(np.load(out), one, rtol=1e-9, atol=1e-12)

@@ -45,13 +45,14 @@ def test_grad_matches_central_differences(name, channels, rng):
     def log_sum(p):
         return jnp.sum(jnp.log1p(model.brdf(p, wi, wo)))
 
-    objective = quick_jit(log_sum)  # one compilation for every evaluation below, not one per operation
-    grads = quick_jit(jax.grad(log_sum))(params)
+    # one compilation for the gradient and every evaluation below (the value of value_and_grad)
+    value_and_grad = quick_jit(jax.value_and_grad(log_sum))
+    _, grads = value_and_grad(params)
     for key, value in params.items():
         step = 1e-6 * max(abs(float(value)), 1e-3)
         plus = dict(params, **{key: value + step})
         minus = dict(params, **{key: value - step})
-        numeric = (float(objective(plus)) - float(objective(minus))) / (2 * step)
+        numeric = (float(value_and_grad(plus)[0]) - float(value_and_grad(minus)[0])) / (2 * step)
         assert float(grads[key]) == pytest.approx(numeric, rel=2e-6, abs=1e-8), key
 
 

@@ -4,6 +4,7 @@ import html.parser
 import json
 import math
 import os
+import runpy
 import subprocess
 import sys
 import textwrap
@@ -221,55 +222,58 @@ SHARDED = textwrap.dedent("""
     import jax, numpy as np
     import brdffit, data_synth
     import brdffit.sampling._logprob as module
-    module.SHARD_WALKERS_ON_CPU = True  # the multi-GPU path, on two CPU devices
-    original = module.walker_log_probability
-    made, flags = [], []
 
-    def recorded(*a, **k):
-        flags.append(k["constant_data"])
-        made.append(original(*a, **k))
-        return made[-1]
+    def chains(constant_from):
+        \"\"\"{threshold: (chain, constant data?, name of the log-probability)}, on the walkers sharded over
+        this process's devices (the multi-GPU path, on CPU devices).\"\"\"
+        original = module.walker_log_probability, module.SHARD_WALKERS_ON_CPU, module.CONSTANT_DATA_FROM
+        made, flags, out = [], [], {}
 
-    module.walker_log_probability = recorded
-    count = brdffit.use_cpu_cores(int(sys.argv[2]))
-    assert len(jax.devices()) == count == int(sys.argv[2]), jax.devices()
-    design = data_synth.make_design("random", n=200, distribution="cosine", seed=3).limited(theta_max=85.0)
-    m = data_synth.synthesize("beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design,
-                              data_synth.Noise(relative=0.01), seed=4)
-    for constant_from in sys.argv[3].split(","):  # 0: the data as constants of the program
-        module.CONSTANT_DATA_FROM = int(constant_from)
-        made.clear(), flags.clear()
-        p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
-        np.save(f"{sys.argv[1]}-{constant_from}.npy", p.chain)
-        print(flags[0], made[0].__name__)
+        def recorded(*a, **k):
+            flags.append(k["constant_data"])
+            made.append(original[0](*a, **k))
+            return made[-1]
+
+        module.walker_log_probability, module.SHARD_WALKERS_ON_CPU = recorded, True
+        design = data_synth.make_design("random", n=200, distribution="cosine", seed=3).limited(theta_max=85.0)
+        m = data_synth.synthesize("beckmann", {"kd": 0.1, "ks": 0.5, "sigma": 0.2}, design,
+                                  data_synth.Noise(relative=0.01), seed=4)
+        try:
+            for threshold in constant_from:  # 0: the data as constants of the program
+                module.CONSTANT_DATA_FROM = threshold
+                made.clear(), flags.clear()
+                p = brdffit.posterior(m, "beckmann", walkers=14, steps=200, burn=50, progress=False, seed=1)
+                out[threshold] = p.chain, flags[0], made[0].__name__
+        finally:
+            module.walker_log_probability, module.SHARD_WALKERS_ON_CPU, module.CONSTANT_DATA_FROM = original
+        return out
+
+    if __name__ == "__main__":
+        assert brdffit.use_cpu_cores(2) == len(jax.devices()) == 2, jax.devices()
+        for threshold, (chain, constant, name) in chains((10**9, 0)).items():
+            np.save(f"{sys.argv[1]}-{threshold}.npy", chain)
+            print(constant, name)
 """)
 
 
 def test_walkers_sharded_over_two_cpu_devices_give_the_same_chain(tmp_path):
-    """Walkers sharded over two devices (emcee's half-ensembles of 7: padded to 8) give the chain of one device;
-    a subprocess, since the CPU split must come before JAX starts, with a timeout.  Two devices are run with
-    the data as arguments and as constants of the program."""
+    """Walkers sharded over two devices (emcee's half-ensembles of 7: padded to 8) give the chain of the test
+    process's one device; two devices in a subprocess, since the CPU split must come before JAX starts, with a
+    timeout.  Two devices are run with the data as arguments and as constants of the program."""
     script = tmp_path / "sharded.py"
     script.write_text(SHARDED)
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-    chains = {}
-    # one process per device count; the two ways of passing the data share the two-device process
-    for count, constant_from in ((1, (10**9,)), (2, (10**9, 0))):
-        prefix = tmp_path / f"{count}"
-        run = subprocess.run(
-            [sys.executable, str(script), str(prefix), str(count), ",".join(map(str, constant_from))],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=240,
-        )
-        assert run.returncode == 0, run.stderr[-2000:]
-        printed = run.stdout.split()[-2 * len(constant_from) :]
-        for k, constant in enumerate(constant_from):
-            assert printed[2 * k : 2 * k + 2] == [str(constant == 0), "sharded" if count == 2 else "<lambda>"]
-            chains[count, constant] = np.load(f"{prefix}-{constant}.npy")
-    np.testing.assert_allclose(chains[2, 10**9], chains[1, 10**9], rtol=1e-12, atol=0)
-    np.testing.assert_allclose(chains[2, 0], chains[1, 10**9], rtol=1e-12, atol=0)
+    prefix = tmp_path / "two"
+    run = subprocess.run(
+        [sys.executable, str(script), str(prefix)], env=env, capture_output=True, text=True, timeout=240
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.split()[-4:] == ["False", "sharded", "True", "sharded"]
+    assert len(jax.devices()) == 1
+    ((one, constant, name),) = runpy.run_path(str(script), run_name="sharded")["chains"]((10**9,)).values()
+    assert (constant, name) == (False, "<lambda>")
+    np.testing.assert_allclose(np.load(f"{prefix}-{10**9}.npy"), one, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(np.load(f"{prefix}-0.npy"), one, rtol=1e-12, atol=0)
 
 
 def test_use_cpu_cores_after_jax_started_changes_nothing():
