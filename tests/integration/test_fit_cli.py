@@ -166,21 +166,22 @@ def test_outputs_are_not_overwritten(data_file, tmp_path, capsys):
 
 
 def test_demo_writes_a_report_folder_and_refuses_to_overwrite_it(tmp_path, capsys, monkeypatch):
-    """The demo's plumbing on two models and a short chain; the full demo is the slow test below."""
+    """The demo's plumbing on two one-lobe models (fitted in two processes) and a short chain; the full demo,
+    whose best model is the two-lobe truth, is the slow test below."""
     import brdffit.demo
 
-    monkeypatch.setattr(brdffit.demo, "names", lambda: ("beckmann",))
-    monkeypatch.setattr(brdffit.demo, "MIXTURES", ("beckmann+beckmann",))
+    monkeypatch.setattr(brdffit.demo, "names", lambda: ("beckmann", "ggx"))
+    monkeypatch.setattr(brdffit.demo, "MIXTURES", ())
     monkeypatch.setattr(brdffit.demo, "POSTERIOR_STEPS", 300)
     out = tmp_path / "demo"
     code, stdout, _ = run(capsys, "demo", "--out", out)
-    assert code == 0 and "best model: beckmann+beckmann" in stdout
+    ranking = json.loads((out / "ranking.json").read_text())
+    best, second = (r["model"] for r in ranking["ranking"])
+    assert code == 0 and f"best model: {best}" in stdout and {best, second} == {"beckmann", "ggx"}
     names = {p.name for p in out.iterdir()}
     assert {"report.txt", "ranking.json", "measurements.csv", "slices_best3.png", "posterior"} <= names
     # the fits' figures, drawn by a second process while the posterior is sampled
-    assert {"slices_1_beckmann+beckmann.png", "slices_2_beckmann.png"} <= names
-    ranking = json.loads((out / "ranking.json").read_text())
-    assert [r["model"] for r in ranking["ranking"]] == ["beckmann+beckmann", "beckmann"]
+    assert {f"slices_1_{best}.png", f"slices_2_{second}.png"} <= names
     assert ranking["truth"]["model"] == "beckmann+beckmann"
     assert (out / "posterior" / "report.html").exists() and (out / "posterior" / "summary.json").exists()
     code, _, err = run(capsys, "demo", "--out", out)

@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.special import roots_legendre
 
 from brdffit.models import get
 from brdffit.report.validity import physical_validity, posterior_validity, validity_text, validity_warnings
@@ -89,7 +90,7 @@ def test_a_normalised_beckmann_lobe_has_the_albedo_of_an_independent_quadrature(
 
     model = get("beckmann")
     params = {"kd": 0.0, "ks": 1.0, "sigma": sigma}
-    nodes, weights = np.polynomial.legendre.leggauss(4000)
+    nodes, weights = roots_legendre(4000)  # scipy's: numpy's leggauss solves a 4000² eigenproblem
     mu, w = 0.5 * (nodes + 1.0), 0.5 * weights
     wo = np.stack([np.sqrt(1.0 - mu**2), np.zeros_like(mu), mu], axis=1)
     wi = np.broadcast_to([0.0, 0.0, 1.0], wo.shape)
