@@ -123,7 +123,12 @@ def main(argv=None) -> None:
                     note(f"{case}: texels whose values differ by more than 0.01 of a finite standard error", differ)
                 )
                 notes.append(note(f"{case}: texels of the same status", same_status))
-                notes.append(note(f"{case}: texels with a parameter of no standard error (not compared)", unmeasured))
+                notes.append(
+                    note(
+                        f"{case}: texels with a parameter of no finite standard error (that parameter not compared)",
+                        unmeasured,
+                    )
+                )
     notes.append(note("fresh processes per case and variant (median)", args.runs))
     Run(
         "bench_batch_compile",
