@@ -6,6 +6,8 @@ Each run is a fresh process with its own empty ``HOME`` (so empty compilation
 caches and stored programs), running ``brdffit demo`` (two worker processes for
 the fits), with its phases timed: the fits and ranking (``compare``), the
 posterior of the best model (``posterior``, the fits' figures drawn beside it),
+and within it the time spent in its compiled log-probability calls (the
+evaluation of the walkers' moves, which any sampler of as many moves pays),
 and the rest (the posterior's report).  One more run
 reuses the last ``HOME``: the demo with warm caches.  The demo runs through the CLI's
 ``main``, so its caches and CPU devices are set up as ``brdffit demo`` sets them.  The target is the one of
@@ -52,6 +54,25 @@ def timed(name, function):
 demo.compare = timed("fits", demo.compare)
 demo.posterior = timed("posterior", demo.posterior)
 
+# the posterior's compiled log-probability calls: what any sampler of as many walker moves pays
+import brdffit.sampling._logprob as logprob
+
+calls = [0]
+made = logprob.walker_log_probability
+
+
+def counted(*args, **kwargs):
+    log_prob = timed("log_prob", made(*args, **kwargs))
+
+    def one(theta):
+        calls[0] += 1
+        return log_prob(theta)
+
+    return one
+
+
+logprob.walker_log_probability = counted
+
 if __name__ == "__main__":
     imported = time.perf_counter() - started
     from brdffit.cli import main
@@ -60,7 +81,7 @@ if __name__ == "__main__":
     summary = json.loads((Path(sys.argv[1]) / "posterior" / "summary.json").read_text())
     ranking = json.loads((Path(sys.argv[1]) / "ranking.json").read_text())
     print(json.dumps({
-        "import": imported, **phases, "best": ranking["ranking"][0]["model"],
+        "import": imported, **phases, "calls": calls[0], "best": ranking["ranking"][0]["model"],
         "steps": summary["diagnostics"].get("steps"), "converged": summary["diagnostics"]["converged"],
     }))
 """
@@ -103,14 +124,16 @@ def main(argv=None) -> None:
             cold.append(run_once(script, home, env))
             print(
                 "empty caches: {wall:5.1f} s (start-up {import:4.1f} s, fits {fits:5.1f} s, posterior "
-                "{posterior:5.1f} s, report {rest:4.1f} s; {steps} steps)".format(**cold[-1])
+                "{posterior:5.1f} s (log-probability calls {log_prob:4.1f} s), report {rest:4.1f} s; "
+                "{steps} steps)".format(**cold[-1])
             )
         warm = run_once(script, home, env)
         print(
             "warm caches:  {wall:5.1f} s (start-up {import:4.1f} s, fits {fits:5.1f} s, posterior "
-            "{posterior:5.1f} s, report {rest:4.1f} s)".format(**warm)
+            "{posterior:5.1f} s (log-probability calls {log_prob:4.1f} s), report {rest:4.1f} s)".format(**warm)
         )
-    median = {k: statistics.median(r[k] for r in cold) for k in ("wall", "import", "fits", "posterior", "rest")}
+    phases = ("wall", "import", "fits", "posterior", "log_prob", "rest")
+    median = {k: statistics.median(r[k] for r in cold) for k in phases}
     figures = [
         alone(
             "brdffit demo from empty caches (whole process)",
@@ -122,14 +145,26 @@ def main(argv=None) -> None:
         alone("  of which: start-up (import brdffit.demo)", median["import"], "s"),
         alone("  of which: fitting and ranking the 11 models (2 processes)", median["fits"], "s"),
         alone("  of which: the best model's posterior (the fits' figures drawn beside it)", median["posterior"], "s"),
+        alone(
+            "    of the posterior: its compiled log-probability calls (the evaluation of every walker move)",
+            median["log_prob"],
+            "s",
+        ),
         alone("  of which: the rest of the report folder (the posterior's report)", median["rest"], "s"),
         alone("brdffit demo with warm caches (whole process)", warm["wall"], "s"),
+        # with every program stored, what is left: none of it is compilation
+        alone("  of which: start-up", warm["import"], "s"),
+        alone("  of which: fitting and ranking the 11 models (2 processes)", warm["fits"], "s"),
+        alone("  of which: the best model's posterior", warm["posterior"], "s"),
+        alone("    of the posterior: its compiled log-probability calls", warm["log_prob"], "s"),
+        alone("  of which: the rest of the report folder", warm["rest"], "s"),
     ]
     notes = [
         note("runs from empty caches (median)", args.runs),
         note("empty caches, each run", ", ".join(f"{r['wall']:.1f}" for r in cold), "s"),
         note("the best model", cold[0]["best"]),
         note("posterior steps (steps='auto')", cold[0]["steps"]),
+        note("log-probability calls of the posterior (two half-ensembles a step, and the start)", cold[0]["calls"]),
         note("the posterior converged", "yes" if all(r["converged"] for r in cold) else "no"),
     ]
     Run(
