@@ -1,4 +1,4 @@
-"""What the benchmark scripts share: the result file each one writes.
+"""What the benchmark scripts share: the result file each one writes, and fresh measured processes.
 
 Every ``benchmarks/bench_*.py`` starts a :class:`Run` before it measures and
 calls :meth:`Run.write` at the end, which writes
@@ -27,6 +27,7 @@ its devices up.
 from __future__ import annotations
 
 import datetime as _datetime
+import json
 import os
 import platform
 import shlex
@@ -150,6 +151,19 @@ def command() -> str:
     except (ValueError, IndexError):
         pass
     return shlex.join(["python", *argv])
+
+
+def uncached_environment(**extra: str) -> dict:
+    """``os.environ`` for a fresh process with every compilation cache off (JAX's cache variables
+    dropped, ``BRDFFIT_CACHE_DIR=off``) that writes no bytecode; ``extra`` added."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_COMPILATION_CACHE", "JAX_PERSISTENT"))}
+    return env | {"BRDFFIT_CACHE_DIR": "off", "PYTHONDONTWRITEBYTECODE": "1", **extra}
+
+
+def process_json(argv, env: dict) -> dict:
+    """``python ARGV…`` as a fresh process in ``env``: the JSON object its last line of output prints."""
+    out = subprocess.run([sys.executable, *map(str, argv)], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def write_json(path: Path, payload: dict) -> None:

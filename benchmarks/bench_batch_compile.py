@@ -17,7 +17,6 @@ time saved in compilation against time lost in every run.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -28,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _results import Run, compared, note  # noqa: E402
+from _results import Run, compared, note, process_json, uncached_environment  # noqa: E402
 
 PROCESS = """
 import json, sys, time
@@ -57,13 +56,6 @@ print(json.dumps({
 """
 
 
-def measure(script: Path, stack: Path, model: str, variant: str, env: dict) -> dict:
-    out = subprocess.run(
-        [sys.executable, str(script), str(stack), model, variant], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[32, 128], help="texels along a side (default 32 128)")
@@ -71,8 +63,7 @@ def main(argv=None) -> None:
     parser.add_argument("--runs", type=int, default=1, help="fresh processes per case and variant (median)")
     args = parser.parse_args(argv)
     started = Run.now()
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_COMPILATION_CACHE", "JAX_PERSISTENT"))}
-    env |= {"BRDFFIT_CACHE_DIR": "off", "PYTHONDONTWRITEBYTECODE": "1", "XLA_FLAGS": ""}
+    env = uncached_environment(XLA_FLAGS="")
     figures, notes = [], []
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
@@ -87,7 +78,7 @@ def main(argv=None) -> None:
                 runs = {"compile": [], "run": []}
                 for _ in range(args.runs):
                     for variant in runs:
-                        runs[variant].append(measure(script, out / "stack.toml", model, variant, env))
+                        runs[variant].append(process_json([script, out / "stack.toml", model, variant], env))
                 median = {
                     v: {k: statistics.median(r[k] for r in rs) for k in ("first", "compile", "warm")}
                     for v, rs in runs.items()

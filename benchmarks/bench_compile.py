@@ -16,7 +16,6 @@ warm one.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -25,7 +24,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _results import Run, compared, note  # noqa: E402
+from _results import Run, compared, note, process_json, uncached_environment  # noqa: E402
 
 MODELS = ("beckmann", "ggx", "beckmann+beckmann")
 
@@ -54,11 +53,7 @@ print(json.dumps({
 
 
 def measure(script: Path, data: Path, model: str, variant: str, env: dict) -> dict:
-    env = env | {"BRDFFIT_XLA_DEFAULTS": "1" if variant == "defaults" else "0"}
-    out = subprocess.run(
-        [sys.executable, str(script), str(data), model], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return process_json([script, data, model], env | {"BRDFFIT_XLA_DEFAULTS": "1" if variant == "defaults" else "0"})
 
 
 def main(argv=None) -> None:
@@ -66,8 +61,7 @@ def main(argv=None) -> None:
     parser.add_argument("--runs", type=int, default=3, help="fresh processes per model and variant (median)")
     args = parser.parse_args(argv)
     started = Run.now()
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_COMPILATION_CACHE", "JAX_PERSISTENT"))}
-    env |= {"BRDFFIT_CACHE_DIR": "off", "PYTHONDONTWRITEBYTECODE": "1"}
+    env = uncached_environment()
     figures, notes = [], []
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)

@@ -54,18 +54,6 @@ def pytest_unconfigure(config):
 import brdffit  # noqa: E402
 
 
-def quick_jit(function):
-    """``jax.jit`` with the XLA options of brdffit's single-fit programs (``brdffit/_xla.py``).
-
-    The programs a fit runs are compiled this way, and XLA:CPU compiles them more quickly
-    than with its defaults (``benchmarks/bench_compile.py``): for tests that compile one
-    program per case.
-    """
-    from brdffit._xla import cpu_compiler_options
-
-    return jax.jit(function, compiler_options=cpu_compiler_options())
-
-
 def graded_theta_rule(scale, n_per_panel=48):
     """Composite Gauss–Legendre nodes/weights on [0, π/2], panels graded by ``scale``.
 

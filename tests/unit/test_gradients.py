@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import brdffit
+from brdffit import _xla  # _xla.jit: compiled with the XLA options of the fitter's own programs
 from brdffit.geometry import direction
-from tests.conftest import ALL_MODELS, quick_jit
+from tests.conftest import ALL_MODELS
 
 MODELS = list(ALL_MODELS) + ["beckmann+beckmann", "ggx+blinn_phong"]
 
@@ -46,7 +47,7 @@ def test_grad_matches_central_differences(name, channels, rng):
         return jnp.sum(jnp.log1p(model.brdf(p, wi, wo)))
 
     # one compilation for the gradient and every evaluation below (the value of value_and_grad)
-    value_and_grad = quick_jit(jax.value_and_grad(log_sum))
+    value_and_grad = _xla.jit(jax.value_and_grad(log_sum))
     _, grads = value_and_grad(params)
     for key, value in params.items():
         step = 1e-6 * max(abs(float(value)), 1e-3)
@@ -104,7 +105,7 @@ def test_no_nan_in_values_or_gradients(name, where, rng):
     wi, wo = jnp.asarray(wi), jnp.asarray(wo)
 
     # one compiled program for the values and both gradients: one compilation, not three
-    @quick_jit
+    @_xla.jit
     def values_and_gradients(params, wi, wo):
         per_sample = jax.vmap(jax.grad(lambda p, a, b: model.brdf(p, a, b)), in_axes=(None, 0, 0))
         directional = jax.vmap(jax.grad(lambda a, b: model.brdf(params, a, b), argnums=(0, 1)))
@@ -145,7 +146,7 @@ def test_fitting_path_has_the_same_values_and_derivatives(name, channels, rng):
     wi, wo = direction(theta_i, phi_i), direction(theta_o, phi_o)
 
     # one compiled program for every comparison below: one compilation, not one per transform
-    @quick_jit
+    @_xla.jit
     def both_paths(params, wi, wo):
         values = model.brdf_for_fitting(params, wi, wo), model.brdf(params, wi, wo)
         jacobians = [
