@@ -197,16 +197,11 @@ def fit_in_blocks(
     )
     if store is not None:
         statistics["checkpoint"] = str(store.folder)
+    arrays = ("values", "stderr", "status", "steps", "chi2", "dof", "starts")
     return BatchResult(
-        first.model,
-        first.loss,
-        first.names,
-        joined["values"],
-        joined["stderr"],
-        joined["status"],
-        joined["steps"],
-        joined["chi2"],
-        joined["dof"],
-        joined["starts"],
-        statistics,
+        model=first.model,
+        loss=first.loss,
+        names=first.names,
+        **{name: joined[name] for name in arrays},
+        statistics=statistics,
     )

@@ -13,10 +13,8 @@ import numpy as np
 
 from .._numerics import float64
 from ..data import Measurements
-from ..fitting._checks import bounds_for, check_names
-from ..fitting._layout import Layout
+from ..fitting import ParameterLayout, bounds_for, check_names, parameter_layout
 from ..models import Model, get
-from ..params import transform_for
 from ._problems import Problems, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, BatchResult
 from ._sharding import over_devices
@@ -84,19 +82,10 @@ def fit_batch(
     if not len(problems):
         raise ValueError("an empty batch")
     compiler_options = program_options(compile_for, len(problems))
-    fix = {k: float(v) for k, v in check_names("fix", fix, model).items()}
-    limits = bounds_for(model, check_names("bounds", bounds, model))
-    for name, value in fix.items():
-        model.spec[name].check(value)
-    weight_names = [f"w_{k}" for k in range(len(model.lobes))] if model.is_mixture else []
-    if any(w in fix for w in weight_names):
+    if any(name in (fix or {}) for name in model.weight_names):
         raise ValueError("fit_batch fits mixture weights; fixed weights are not supported in batches")
-    free = tuple(
-        (spec.name, transform_for(spec, *limits[spec.name]), *limits[spec.name])
-        for spec in model.param_specs
-        if spec.name not in fix and spec.name not in weight_names
-    )
-    layout = Layout(model, free, tuple(sorted(fix.items())), bool(weight_names), problems.logarithmic)
+    layout = parameter_layout(model, fix=fix, bounds=bounds, logarithmic=problems.logarithmic)
+    fix, limits = layout.fixed_values, bounds_for(model, check_names("bounds", bounds, model))
 
     if starts is None:
         if not 0 < roughness[0] < roughness[1]:
@@ -187,12 +176,22 @@ def fit_batch(
         "compiled_for": "compile" if compiler_options else "run",
     }
     return BatchResult(
-        model, problems.loss, model.param_names, values, stderr, status, steps, cost, dof, best, statistics
+        model=model,
+        loss=problems.loss,
+        names=model.param_names,
+        values=values,
+        stderr=stderr,
+        status=status,
+        steps=steps,
+        chi2=cost,
+        dof=dof,
+        starts=best,
+        statistics=statistics,
     )
 
 
 def _hold_bounds(
-    layout: Layout,
+    layout: ParameterLayout,
     model: Model,
     solve,
     problems: Problems,
@@ -237,13 +236,13 @@ def _hold_bounds(
     gram[members] = gram_p[ok]
 
 
-def _values_in_model_order(layout: Layout, u: np.ndarray) -> np.ndarray:
+def _values_in_model_order(layout: ParameterLayout, u: np.ndarray) -> np.ndarray:
     params = _batched_params(layout, jnp.asarray(u))
     return np.stack([np.asarray(params[name]) * np.ones(u.shape[0]) for name in layout.model.param_names], axis=1)
 
 
 @partial(jax.jit, static_argnums=0)
-def _batched_params(layout: Layout, u):
+def _batched_params(layout: ParameterLayout, u):
     return jax.vmap(layout.params)(u)
 
 
@@ -297,7 +296,7 @@ def _standard_errors(layout, model, values, problems, cost, status, held_mask, s
     return stderr
 
 
-def _batched_normal_matrix(layout: Layout, values: np.ndarray, problems: Problems) -> np.ndarray:
+def _batched_normal_matrix(layout: ParameterLayout, values: np.ndarray, problems: Problems) -> np.ndarray:
     """JᵀJ (B, P, P) in natural coordinates at parameter rows ``values``, in blocks so memory stays bounded."""
     names = layout.model.param_names
     coordinates = [name for name, *_ in layout.free]

@@ -8,11 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..data import Measurements
-from ..fitting._residuals import LOSSES, loss_terms, sample_mask
+from ..fitting import LOSSES, loss_terms, sample_mask
 from ..geometry import directions_from_degrees
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class Problems:
     """A padded batch of least-squares problems for one residual form.
 
@@ -46,15 +46,15 @@ class Problems:
     def take(self, index) -> Problems:
         """The problems at ``index`` (an index array or slice)."""
         return Problems(
-            self.wi[index],
-            self.wo[index],
-            self.y[index],
-            self.factor[index],
-            self.offset[index],
-            self.slope[index],
-            self.logarithmic,
-            self.loss,
-            self.n_values[index],
+            wi=self.wi[index],
+            wo=self.wo[index],
+            y=self.y[index],
+            factor=self.factor[index],
+            offset=self.offset[index],
+            slope=self.slope[index],
+            logarithmic=self.logarithmic,
+            loss=self.loss,
+            n_values=self.n_values[index],
         )
 
     def digest(self) -> str:
@@ -104,13 +104,27 @@ def problems_from_arrays(wi, wo, values, *, stderr=None, weight=None, loss: str 
     values = np.where(used[..., None] & np.isfinite(values), values, 0.0)
     cos_i = np.clip(wi[..., 2:3], 0.0, 1.0)
     sin_i, sin_o = np.sqrt(1.0 - cos_i**2), np.sqrt(1.0 - np.clip(wo[..., 2:3], 0.0, 1.0) ** 2)
-    factor, offset, slope, logarithmic = loss_terms(
-        loss, values, stderr, np.where(used, weight, 0.0)[..., None], cos_i, sin_i, sin_o, used
+    terms = loss_terms(
+        loss,
+        values,
+        stderr,
+        weight=np.where(used, weight, 0.0)[..., None],
+        cos_i=cos_i,
+        sin_i=sin_i,
+        sin_o=sin_o,
+        used=used,
     )
-    factor = np.where(used[..., None], factor, 0.0)
-    n_values = np.sum(factor != 0, axis=(1, 2))
+    factor = np.where(used[..., None], terms.factor, 0.0)
     return Problems(
-        np.ascontiguousarray(wi), np.ascontiguousarray(wo), values, factor, offset, slope, logarithmic, loss, n_values
+        wi=np.ascontiguousarray(wi),
+        wo=np.ascontiguousarray(wo),
+        y=values,
+        factor=factor,
+        offset=terms.offset,
+        slope=terms.slope,
+        logarithmic=terms.logarithmic,
+        loss=loss,
+        n_values=np.sum(factor != 0, axis=(1, 2)),
     )
 
 

@@ -47,7 +47,7 @@ STATUS = tuple(status.label for status in BatchStatus)  # the labels in code ord
 CONVERGED, RETRIED, NOT_CONVERGED, AT_BOUND, NO_DATA = BatchStatus
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class BatchResult:
     """Arrays over the batch: ``values`` and ``stderr`` (B, P) in ``names`` order, ``status`` (B,).
 

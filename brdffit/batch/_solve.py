@@ -17,8 +17,7 @@ from .. import devices
 from .._choices import DEFAULT_CHUNK  # noqa: F401 — JAX-free, for the CLI's default
 from .._compat import result_index
 from .._xla import cpu_compiler_options
-from ..fitting._layout import Layout, residual_function, residuals_at
-from ..fitting._lm import levenberg_marquardt
+from ..fitting import ParameterLayout, levenberg_marquardt, residual_function, residuals_at
 from ._problems import Problems
 from ._sharding import over_devices
 
@@ -41,12 +40,12 @@ QUICK_COMPILE_UP_TO = 4_096
 BOUND_U = 9.0
 
 
-def _held(params: dict, layout: Layout, hold, held) -> dict:
+def _held(params: dict, layout: ParameterLayout, hold, held) -> dict:
     """``params`` with free parameter k replaced by ``held[k]`` where ``hold[k]`` (per problem, traceable).
 
     A held coordinate's column of J is then zero and LM's damped step leaves
     it alone: one compiled solver serves every pattern of parameters held at
-    their bounds (a new Layout per pattern would compile one each).
+    their bounds (a new ParameterLayout per pattern would compile one each).
     """
     params = dict(params)
     for k, (name, *_) in enumerate(layout.free):
@@ -54,17 +53,17 @@ def _held(params: dict, layout: Layout, hold, held) -> dict:
     return params
 
 
-def _held_residuals(u, args, layout: Layout):
+def _held_residuals(u, args, layout: ParameterLayout):
     *data, hold, held = args
     return residuals_at(_held(layout.params(u), layout, hold, held), tuple(data), layout)
 
 
 @lru_cache(maxsize=256)
-def _held_residual_function(layout: Layout):
+def _held_residual_function(layout: ParameterLayout):
     return partial(_held_residuals, layout=layout)
 
 
-def _solve_chunks(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
+def _solve_chunks(layout: ParameterLayout, u0, args, rtol: float, atol: float, max_steps: int):
     """LM from each row of u0 (n_chunks, chunk, P): ``lax.map`` over chunks, ``vmap`` within one.
 
     ``args`` are the problems' arrays followed by ``hold`` and ``held`` (see ``_held``).
@@ -118,7 +117,7 @@ def program_options(compile_for: str, count: int) -> tuple:
     return tuple(sorted((cpu_compiler_options() or {}).items()))
 
 
-def _final_normal_matrix(layout: Layout, solution):
+def _final_normal_matrix(layout: ParameterLayout, solution):
     """JᵀJ in natural coordinates from the Jacobian LM holds at its solution (no new model evaluation).
 
     optimistix keeps ∂r/∂u at the last accepted point, which is the
@@ -138,7 +137,13 @@ def _final_normal_matrix(layout: Layout, solution):
 
 
 def _solve_on_devices(
-    layout: Layout, u0: np.ndarray, args, rtol: float, atol: float, max_steps: int, compiler_options: tuple = ()
+    layout: ParameterLayout,
+    u0: np.ndarray,
+    args,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    compiler_options: tuple = (),
 ):
     """``_solve_chunks`` with the chunks dealt over every device (``over_devices``); numpy outputs."""
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
@@ -160,19 +165,19 @@ def _solve_on_devices(
 
 
 @lru_cache(maxsize=256)
-def _chunk_solver(layout: Layout, rtol: float, atol: float, max_steps: int, compiler_options: tuple):
+def _chunk_solver(layout: ParameterLayout, rtol: float, atol: float, max_steps: int, compiler_options: tuple):
     """``_solve_chunks`` of (u0, args), one object per setting (so that ``_spmd`` caches it)."""
     program = _chunks_program(compiler_options)
     return lambda u0, args: program(layout, u0, args, rtol, atol, max_steps)
 
 
 @lru_cache(maxsize=64)
-def normal_matrix_function(layout: Layout):
+def normal_matrix_function(layout: ParameterLayout):
     return partial(_normal_matrices, layout)
 
 
 @partial(jax.jit, static_argnums=0)
-def _normal_matrices(layout: Layout, q, args):
+def _normal_matrices(layout: ParameterLayout, q, args):
     """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
     natural = replace(layout, natural=True)
 
@@ -183,12 +188,12 @@ def _normal_matrices(layout: Layout, q, args):
     return jax.vmap(one)(q, args)
 
 
-def no_holds(layout: Layout, count: int) -> tuple[np.ndarray, np.ndarray]:
+def no_holds(layout: ParameterLayout, count: int) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros((count, len(layout.free)), bool), np.zeros((count, len(layout.free)))
 
 
 def _run(
-    layout: Layout,
+    layout: ParameterLayout,
     u0: np.ndarray,
     problems: Problems,
     *,
@@ -266,7 +271,7 @@ def _bucket(count: int, chunk: int, block: int, multiple: int = 1, whole: bool =
 
 
 def solve_phased(
-    layout: Layout,
+    layout: ParameterLayout,
     u0: np.ndarray,
     problems: Problems,
     *,
@@ -304,7 +309,7 @@ def solve_phased(
     return u, result, steps, cost, gram
 
 
-def near_bounds(layout: Layout, u: np.ndarray) -> np.ndarray:
+def near_bounds(layout: ParameterLayout, u: np.ndarray) -> np.ndarray:
     """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper."""
     side = np.zeros((u.shape[0], len(layout.free)), int)
     for k, (_, kind, lower, upper) in enumerate(layout.free):

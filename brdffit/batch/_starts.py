@@ -10,9 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..fitting._layout import Layout
-from ..fitting._residuals import residual_vector
-from ..fitting._starts import nonnegative_pair, shape_from_sigma, starting_shapes
+from ..fitting import ParameterLayout, nonnegative_pair, residual_vector, shape_from_sigma, starting_shapes
 from ..models import Model
 from ..params import to_unbounded
 from ._problems import Problems
@@ -74,7 +72,7 @@ def _score_grid(model: Model, logarithmic: bool, shapes, wi, wo, y, factor, offs
     return kd, ks, jnp.where(jnp.isfinite(costs), costs, jnp.inf)
 
 
-def grid_starts(model, layout: Layout, problems: Problems, fix, limits, count, roughness=(0.02, 1.0)):
+def grid_starts(model, layout: ParameterLayout, problems: Problems, fix, limits, count, roughness=(0.02, 1.0)):
     """(best, second) start values (B, P) in model parameter order, by scoring a roughness grid."""
     grid = _shape_grid(model, fix, count, roughness)
     shapes = {name: np.asarray([g[name] for g in grid], float) for name in model.param_names}
@@ -100,8 +98,8 @@ def grid_starts(model, layout: Layout, problems: Problems, fix, limits, count, r
     return picks
 
 
-def unbounded_rows(layout: Layout, values: np.ndarray) -> np.ndarray:
-    """Vectorised ``Layout.unbounded`` over rows of ``values`` (model parameter order)."""
+def unbounded_rows(layout: ParameterLayout, values: np.ndarray) -> np.ndarray:
+    """Vectorised ``ParameterLayout.unbounded`` over rows of ``values`` (model parameter order)."""
     names = layout.model.param_names
     columns = []
     for name, kind, lower, upper in layout.free:

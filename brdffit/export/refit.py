@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._numerics import float64
-from ..fitting._solver import solve_batch, status_name
+from ..fitting import solve_batch, status_name
 from ..geometry import half_vector
 from ..models import Model, beckmann_aniso_lambda, beckmann_aniso_ndf, ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
 from ..models._safe import clamp_cosine

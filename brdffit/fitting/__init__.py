@@ -2,7 +2,9 @@
 
 The stage between a model and a posterior.  Modules:
 
-* ``_layout.py``: how a vector of unbounded coordinates maps to model parameters;
+* ``_layout.py``: the ``ParameterLayout`` (which parameters are free, which fixed, and how a vector
+  of coordinates maps to them), built by ``parameter_layout`` for the fit, the batch, the posterior
+  and planning;
 * ``_starts.py``: starting points read from the data, the multistart grid;
 * ``_residuals.py``: the residual forms (``LOSSES``), masks and fit metrics;
 * ``_solver.py``: the batched solve and the generic ``least_squares``; ``_lm.py``: optimistix's
@@ -11,28 +13,56 @@ The stage between a model and a posterior.  Modules:
 * ``_single.py``: one model fitted (``fit_model``); ``_fit.py``: ``fit``, one model or several;
 * ``_result.py``: ``FitResult`` and its report;
 * ``_comparison.py``: ``compare`` and ``Comparison``.
+
+The stages above (``brdffit.batch``, ``brdffit.sampling``, ``brdffit.export``) build on the same
+pieces, imported from here and never from the private modules: the layout (``ParameterLayout``,
+``parameter_layout``, ``fixed_values``, ``residual_function``, ``residuals_at``), the checks of a fit's inputs
+(``bounds_for``, ``check_names``), the residual forms (``loss_terms``, ``prepare``,
+``residual_vector``, ``sample_mask``), the starts (``starting_shapes``, ``shape_from_sigma``,
+``nonnegative_pair``) and the solver (``solve_batch``, ``status_name``, ``levenberg_marquardt``).
+They are re-exported (``name as name``) but not part of ``__all__``: their signatures may change
+with the stages that use them.
 """
 
+from ._checks import bounds_for as bounds_for
+from ._checks import check_names as check_names
 from ._comparison import Comparison, compare
 from ._fit import fit
-from ._layout import Layout
+from ._layout import FreeParameter, Layout, ParameterLayout, parameter_layout
+from ._layout import fixed_values as fixed_values
+from ._layout import residual_function as residual_function
+from ._layout import residuals_at as residuals_at
 from ._residuals import LOSS_HELP, LOSSES
+from ._residuals import loss_terms as loss_terms
+from ._residuals import prepare as prepare
+from ._residuals import residual_vector as residual_vector
+from ._residuals import sample_mask as sample_mask
 from ._result import FitError, FitResult
 from ._solver import ConvergenceError, LeastSquaresResult, least_squares
+from ._solver import Solutions as Solutions
+from ._solver import solve_batch as solve_batch
+from ._solver import status_name as status_name
+from ._starts import nonnegative_pair as nonnegative_pair
+from ._starts import shape_from_sigma as shape_from_sigma
+from ._starts import starting_shapes as starting_shapes
 
 
 def __getattr__(name: str):
-    if name == "NormalCholesky":  # lineax's solver class: imported with the solver, on first use
-        from ._lm import NormalCholesky
+    # optimistix's solver as brdffit configures it, and lineax's solver class: imported on first use
+    if name in ("NormalCholesky", "levenberg_marquardt"):
+        from . import _lm
 
-        return NormalCholesky
+        return getattr(_lm, name)
     raise AttributeError(f"module 'brdffit.fitting' has no attribute {name!r}")
 
 
 __all__ = [
     "Comparison",
     "compare",
+    "FreeParameter",
     "Layout",
+    "ParameterLayout",
+    "parameter_layout",
     "LOSS_HELP",
     "LOSSES",
     "FitError",

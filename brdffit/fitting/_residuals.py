@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import jax.numpy as jnp
 import numpy as np
@@ -33,7 +34,7 @@ from ..data import Measurements
 from ..geometry import separation_degrees
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class ResidualData:
     """Arrays for one residual form (numpy; become jax arrays inside jit).
 
@@ -130,15 +131,25 @@ def prepare(measurements: Measurements, loss: str, mask: np.ndarray | None = Non
         )
     stderr = None if m.stderr is None else m.stderr.reshape(len(m), -1)
     theta_i, theta_o = np.deg2rad(m.theta_i)[:, None], np.deg2rad(m.theta_o)[:, None]
-    factor, offset, slope, logarithmic = loss_terms(
-        loss, y, stderr, weight, np.cos(theta_i), np.sin(theta_i), np.sin(theta_o), used
+    terms = loss_terms(
+        loss, y, stderr, weight=weight, cos_i=np.cos(theta_i), sin_i=np.sin(theta_i), sin_o=np.sin(theta_o), used=used
     )
     wi, wo = m.directions()
-    return ResidualData(wi, wo, y, factor, offset, slope, logarithmic, used)
+    return ResidualData(wi=wi, wo=wo, y=y, **terms._asdict(), used=used)
 
 
-def loss_terms(loss: str, y, stderr, weight, cos_i, sin_i, sin_o, used):
-    """(factor, offset, slope, logarithmic) of residual form ``loss``, over arrays of any batch shape.
+class LossTerms(NamedTuple):
+    """The arrays of a residual form: r = factor · (T(f) − T(y)), T(v) = log(offset + slope · v)
+    when ``logarithmic``, else T(v) = v."""
+
+    factor: np.ndarray
+    offset: np.ndarray
+    slope: np.ndarray
+    logarithmic: bool
+
+
+def loss_terms(loss: str, y, stderr, *, weight, cos_i, sin_i, sin_o, used) -> LossTerms:
+    """The ``LossTerms`` of residual form ``loss``, over arrays of any batch shape.
 
     ``y`` and ``stderr`` are (..., n, C); ``weight``, ``cos_i``, ``sin_i``,
     ``sin_o`` broadcast against them ((..., n, 1)); ``used`` is (..., n) and
@@ -169,7 +180,7 @@ def loss_terms(loss: str, y, stderr, weight, cos_i, sin_i, sin_o, used):
     else:
         raise ValueError(f"unknown loss {loss!r}; losses: {', '.join(LOSSES)}")
     factor = np.sqrt(weight) * geometry / scale
-    return factor, offset, slope, logarithmic
+    return LossTerms(factor, offset, slope, logarithmic)
 
 
 def residual_vector(prediction, y, factor, offset, slope, logarithmic: bool):

@@ -23,7 +23,7 @@ class FitError(ConvergenceError):
     """A fit that did not converge; ``.result`` is the ``FitResult`` it reached."""
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class FitResult:
     """An immutable fit: values, standard errors, covariance, statistics, solver status."""
 

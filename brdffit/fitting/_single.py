@@ -15,7 +15,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -25,14 +25,22 @@ from .._numerics import float64
 from .._xla import call_stored, jit
 from ..data import Measurements
 from ..models import Model, get
-from ..params import transform_for
 from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
-from ._layout import Layout, jacobian_and_prediction, natural_vector, params_at, residual_function
+from ._layout import (
+    ParameterLayout,
+    fixed_values,
+    jacobian_and_prediction,
+    natural_vector,
+    parameter_layout,
+    params_at,
+    residual_function,
+)
 from ._residuals import LOSSES, default_loss, metrics, padded_args, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
 from ._solver import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
+    Solutions,
     covariance_from_jacobian,
     default_max_steps,
     solve_batch,
@@ -48,7 +56,7 @@ EDM_TOLERANCE = 2e-4
 
 
 @partial(jit, static_argnums=(0, 1, 2, 3, 4))
-def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacobian: bool, u0, args):
+def _screen(layout: ParameterLayout, rtol: float, atol: float, max_steps: int, with_jacobian: bool, u0, args):
     """Every start for ``max_steps``, then the parameters at the lowest cost, in one dispatch.
 
     With ``with_jacobian``, also the natural-coordinate Jacobian and the prediction
@@ -65,15 +73,17 @@ def _screen(layout: Layout, rtol: float, atol: float, max_steps: int, with_jacob
     return out
 
 
-def _solve(layout: Layout, u0, args, rtol: float, atol: float, max_steps: int):
+def _solve(layout: ParameterLayout, u0, args, rtol: float, atol: float, max_steps: int) -> Solutions:
     """``solve_batch`` (``_solver.py``) on the layout's residuals (through the CLI's export cache)."""
     residuals = residual_function(layout)
-    return call_stored(
-        lambda u, a: solve_batch(residuals, u, a, rtol, atol, max_steps),
+    # a plain tuple through the stored export (jax.export serialises no NamedTuple it was not told of)
+    out = call_stored(
+        lambda u, a: tuple(solve_batch(residuals, u, a, rtol, atol, max_steps)),
         f"solve|{layout.cache_key()}|{rtol}|{atol}|{max_steps}",
         u0,
         args,
     )
+    return Solutions(*out)
 
 
 @float64
@@ -110,33 +120,26 @@ def fit_model(
     if loss not in LOSSES:
         raise ValueError(f"unknown loss {loss!r}; losses: {', '.join(LOSSES)}")
 
-    fix = {k: float(v) for k, v in check_names("fix", fix, model).items()}
+    fix = fixed_values(model, fix)
     init = {k: float(v) for k, v in check_names("init", init, model).items()}
     limits = bounds_for(model, check_names("bounds", bounds, model))
-    for name, value in fix.items():
-        model.spec[name].check(value)
-    weight_names = [f"w_{k}" for k in range(len(model.lobes))] if model.is_mixture else []
-    fixed_weights = [w for w in weight_names if w in fix]
-    if fixed_weights and len(model.lobes) == 2 and len(fixed_weights) == 1:
-        other = weight_names[1 - weight_names.index(fixed_weights[0])]
-        fix[other] = 1.0 - fix[fixed_weights[0]]
-    elif fixed_weights and len(fixed_weights) != len(weight_names):
-        raise ValueError("fix all mixture weights or none")
-    if fixed_weights and abs(sum(fix[w] for w in weight_names) - 1.0) > 1e-9:
-        raise ValueError("fixed mixture weights must sum to 1")
-
-    free = tuple(
-        (spec.name, transform_for(spec, *limits[spec.name]), *limits[spec.name])
-        for spec in model.param_specs
-        if spec.name not in fix and spec.name not in weight_names
-    )
     data = prepare(measurements, loss, sample_mask(measurements, theta_max, retro_hole))
-    layout = Layout(model, free, tuple(sorted(fix.items())), bool(weight_names) and not fixed_weights, data.logarithmic)
+    layout = parameter_layout(model, fix=fix, bounds=bounds, logarithmic=data.logarithmic)
     theta_h = measurements.half_angles
     check_data(measurements, data.used, layout.n_free, theta_h, data.n_values)
 
     args = jax.device_put(tuple(np.asarray(a, np.float64) for a in padded_args(data)))
-    starts = starting_points(measurements, model, data, theta_h, init, fix, limits, int(multistart), args[:2])
+    starts = starting_points(
+        measurements,
+        model,
+        data,
+        theta_h=theta_h,
+        init=init,
+        fix=fix,
+        limits=limits,
+        count=int(multistart),
+        directions=args[:2],
+    )
     u0 = np.stack([layout.unbounded(s) for s in starts])
     # Every start runs for at most SCREEN_STEPS, so a start that wanders costs little.  Only the
     # best one then continues, alone, up to max_steps.
@@ -157,24 +160,18 @@ def fit_model(
         # An active bound: a coordinate running off to ±∞ is a parameter pressed against its
         # bound (kd → 0 for a metal).  Hold it exactly there and solve for the rest.
         values = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_final)).items()}
-        for (name, kind, lower, upper), u in zip(layout.free, u_final):
-            side = near_bound(kind, float(u))
+        for parameter, u in zip(layout.free, u_final):
+            side = near_bound(parameter.transform, float(u))
             if side:
-                pinned[name] = side
-                values[name] = lower if side == "lower" else upper
+                pinned[parameter.name] = side
+                values[parameter.name] = parameter.lower if side == "lower" else parameter.upper
         if pinned:
-            final_layout = Layout(
-                model,
-                tuple(e for e in layout.free if e[0] not in pinned),
-                tuple(sorted({**dict(layout.fixed), **{n: values[n] for n in pinned}}.items())),
-                layout.weights_free,
-                layout.logarithmic,
-            )
+            final_layout = layout.held({name: values[name] for name in pinned})
         more = _solve(
             final_layout, jnp.asarray(final_layout.unbounded(values))[None], args, rtol, atol, max_steps - screen
         )
-        u_final = np.asarray(more[0])[0]
-        index, taken, cost = int(np.asarray(more[1])[0]), taken + int(np.asarray(more[2])[0]), float(more[3][0])
+        u_final = np.asarray(more.values)[0]
+        index, taken, cost = int(more.results[0]), taken + int(more.steps[0]), float(more.costs[0])
         settled = np.flatnonzero(success)
         if index != 0 and settled.size and costs[settled].min() <= cost * (1 + 1e-6):
             # it never settled, but a start that converged reached the same cost: report that one
@@ -188,26 +185,21 @@ def fit_model(
     evaluated = (dict(zip(model.param_names, best_values.tolist())), *screened[5:]) if at_screen_best else None
     result = _summarise(
         measurements,
-        model,
-        loss,
-        final_layout,
-        data,
-        args,
-        u_final,
-        starts[best],
-        index,
-        taken,
-        cost,
-        {
+        layout=final_layout,
+        data=data,
+        args=args,
+        optimum=_Optimum(u=u_final, start=starts[best], result_index=index, steps=taken, cost=cost),
+        starts={
             "count": len(starts),
             "agreed": max(agreed, 1),
             "converged": int(success.sum()),
             "costs": [finite_or_none(c) for c in costs],
         },
-        dict(options or {}),
-        pinned,
-        layout.n_free,
-        evaluated,
+        loss=loss,
+        options=dict(options or {}),
+        pinned=pinned,
+        n_free=layout.n_free,
+        evaluated=evaluated,
     )
     if throw and not result.converged:
         raise FitError(
@@ -217,107 +209,70 @@ def fit_model(
     return result
 
 
+class _Optimum(NamedTuple):
+    """Where the solver ended: its coordinates, the start it came from, its status, steps and cost Σ r²."""
+
+    u: np.ndarray
+    start: Mapping[str, float]
+    result_index: int
+    steps: int
+    cost: float
+
+
+class _Covariance(NamedTuple):
+    """The covariance in natural coordinates: the matrix, its coordinates' names (``derived`` last),
+    the Jacobian of the residuals in them and the prediction, at the optimum."""
+
+    matrix: np.ndarray
+    names: tuple[str, ...]
+    derived: tuple[str, ...]
+    jacobian: np.ndarray
+    prediction: np.ndarray
+
+
 def _summarise(
-    measurements,
-    model,
-    loss,
-    layout,
+    measurements: Measurements,
+    *,
+    layout: ParameterLayout,
     data,
     args,
-    u_best,
-    start,
-    result_index,
-    steps,
-    cost,
-    starts,
-    options,
-    pinned,
-    n_free,
+    optimum: _Optimum,
+    starts: dict[str, Any],
+    loss: str,
+    options: dict[str, Any],
+    pinned: dict[str, str],
+    n_free: int,
     evaluated=None,
 ) -> FitResult:
-    """The ``FitResult`` at ``u_best``.
+    """The ``FitResult`` at ``optimum``.
 
     ``evaluated``: (parameter values, natural Jacobian, prediction) already
-    computed at ``u_best`` with every parameter of ``layout`` free (from ``_screen``).
+    computed at ``optimum.u`` with every parameter of ``layout`` free (from ``_screen``).
     """
+    model = layout.model
     if evaluated is None:
-        params = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_best)).items()}
+        params = {k: float(v) for k, v in params_at(layout, jnp.asarray(optimum.u)).items()}
     else:
         params = evaluated[0]
     fixed_names = tuple(name for name, _ in layout.fixed if name not in pinned)
-    at_bound = dict(pinned)
-    for index, (name, kind, _, _) in enumerate(layout.free):
-        side = near_bound(kind, float(u_best[index]))
-        if side:
-            at_bound[name] = side
-    if layout.weights_free:
-        for k in range(layout.n_lobes):
-            if params[f"w_{k}"] < 1e-6:
-                at_bound[f"w_{k}"] = "lower"
+    at_bound = _at_bounds(layout, optimum.u, params, pinned)
+    start = optimum.start
     shape_fixed = any(name not in ("kd", "ks") and not name.startswith(("kd_", "ks_")) for name in fixed_names)
     if model.is_mixture and not shape_fixed and not at_bound:
         params = model.canonical(params)
         start = model.canonical({**params, **start})  # the init column follows the relabelled lobes
 
-    # covariance in the user's parameters: J of the residuals in natural coordinates
-    weights_natural = layout.weights_free and not any(n.startswith("w_") for n in at_bound)
-    natural_free = tuple(entry for entry in layout.free if entry[0] not in at_bound)
-    natural_fixed = dict(layout.fixed)
-    natural_fixed.update({n: params[n] for n in at_bound if not n.startswith("w_")})
-    if layout.weights_free and not weights_natural:  # a weight at its bound: hold the weights
-        natural_fixed.update({f"w_{k}": params[f"w_{k}"] for k in range(layout.n_lobes)})
-    natural_fixed = tuple(sorted(natural_fixed.items()))
-    natural = Layout(model, natural_free, natural_fixed, weights_natural, layout.logarithmic, natural=True)
-    q = natural.unbounded(params)
-    names_q = tuple(entry[0] for entry in natural_free) + natural.weight_coordinates
-    n_values = data.n_values
-    dof = n_values - n_free
     covariance_scaled = loss != "chi2"
-    if evaluated is not None and not at_bound:
-        jac, prediction = evaluated[1:]
-    else:
-        jac, prediction = (np.asarray(a) for a in jacobian_and_prediction(natural, jnp.asarray(q), args))
-    if names_q:
-        covariance = covariance_from_jacobian(jac, cost / dof if covariance_scaled else 1.0)
-    else:
-        covariance = np.zeros((0, 0))
-    derived = ()
-    if weights_natural:  # w_{K-1} = 1 − Σ others: var = 1ᵀ C 1 over the weight block
-        k = len(natural_free)
-        block = np.zeros(len(names_q))
-        block[k:] = -1.0
-        extended = np.zeros((len(names_q) + 1, len(names_q) + 1))
-        extended[:-1, :-1] = covariance
-        extended[-1, :-1] = extended[:-1, -1] = covariance @ block
-        extended[-1, -1] = block @ covariance @ block
-        covariance = extended
-        derived = (f"w_{layout.n_lobes - 1}",)
-        names_q = names_q + derived
-    converged, status = result_index == 0, status_name(result_index)
-    message = status_message(result_index) or "converged"
-    edm = None
-    if not converged and status_name(result_index) in STEP_LIMITS and names_q:
-        # LM stopped at its step limit: it may be creeping along a flat valley at its minimum (a
-        # misspecified mixture does). MINUIT's test (James & Roos 1975) decides: the estimated
-        # distance to the minimum, EDM = rᵀJ (JᵀJ)⁻¹ Jᵀr, the χ² a Gauss–Newton step would still gain
-        # (in units of the scale of the covariance).
-        y, factor, offset, slope = args[2:]
-        r = np.asarray(
-            residual_vector(jnp.asarray(prediction).reshape(y.shape), y, factor, offset, slope, layout.logarithmic)
-        )
-        gauss_newton = np.linalg.lstsq(jac, r, rcond=None)[0]
-        edm = float(np.sum((jac @ gauss_newton) ** 2)) / (cost / dof if covariance_scaled else 1.0)
-        if edm < EDM_TOLERANCE:
-            converged, status = True, "converged_by_edm"
-            message = (
-                f"converged: the step limit was reached {edm:.1e} in χ² from the minimum "
-                f"(estimated distance to minimum < {EDM_TOLERANCE:g}, MINUIT's criterion)"
-            )
-    sd = np.sqrt(np.clip(np.diag(covariance), 0.0, None)) if names_q else np.zeros(0)
+    dof = data.n_values - n_free
+    scale = optimum.cost / dof if covariance_scaled else 1.0
+    covariance = _natural_covariance(layout, params, at_bound, args, scale, evaluated)
+    converged, status, message, edm = _verdict(layout, covariance, args, optimum, scale)
+    sd = np.sqrt(np.clip(np.diag(covariance.matrix), 0.0, None)) if covariance.names else np.zeros(0)
     stderr = {name: None for name in params}
-    for name, value in zip(names_q, sd):
+    for name, value in zip(covariance.names, sd):
         stderr[name] = float(value) if np.isfinite(value) else None
 
+    cost, n_values = optimum.cost, data.n_values
     n = max(n_values, 1)
     log_term = n * math.log(cost / n) if cost > 0 else -math.inf
     statistics = {
@@ -334,25 +289,95 @@ def _summarise(
         "status": status,
         "message": message,
         "edm": edm,
-        "steps": steps,
+        "steps": optimum.steps,
         "covariance_scaled": covariance_scaled,
         "loss": loss,
     }
-    statistics.update(metrics(np.asarray(prediction)[: len(data.used)], measurements, data.used))
+    statistics.update(metrics(np.asarray(covariance.prediction)[: len(data.used)], measurements, data.used))
     ordered = {name: params[name] for name in model.param_names}
     return FitResult(
-        model,
-        loss,
-        ordered,
-        {n: stderr[n] for n in ordered},
-        covariance,
-        names_q,
-        fixed_names,
-        derived,
-        at_bound,
-        statistics,
-        starts,
-        {k: float(v) for k, v in start.items()},
-        measurements.source,
-        options,
+        model=model,
+        loss=loss,
+        values=ordered,
+        stderr={n: stderr[n] for n in ordered},
+        covariance=covariance.matrix,
+        covariance_names=covariance.names,
+        fixed=fixed_names,
+        derived=covariance.derived,
+        at_bound=at_bound,
+        statistics=statistics,
+        starts=starts,
+        init={k: float(v) for k, v in start.items()},
+        source=measurements.source,
+        options=options,
     )
+
+
+def _at_bounds(layout: ParameterLayout, u, params: Mapping[str, float], pinned: dict[str, str]) -> dict[str, str]:
+    """The parameters at a bound (``"lower"``/``"upper"``): those held there (``pinned``), the
+    coordinates that ran off towards one, and a mixture's weights below 1e-6."""
+    at_bound = dict(pinned)
+    for index, parameter in enumerate(layout.free):
+        side = near_bound(parameter.transform, float(u[index]))
+        if side:
+            at_bound[parameter.name] = side
+    if layout.weights_free:
+        for name in layout.model.weight_names:
+            if params[name] < 1e-6:
+                at_bound[name] = "lower"
+    return at_bound
+
+
+def _natural_covariance(
+    layout: ParameterLayout, params: Mapping[str, float], at_bound: dict[str, str], args, scale: float, evaluated
+) -> _Covariance:
+    """The covariance in the user's parameters, scale · (JᵀJ)⁻¹ with J the Jacobian of the residuals
+    in natural coordinates; the parameters at a bound are held there (all weights, if one is)."""
+    weights = layout.model.weight_names
+    weights_natural = layout.weights_free and not any(name in at_bound for name in weights)
+    hold = {name: params[name] for name in at_bound if name not in weights}
+    if layout.weights_free and not weights_natural:  # a weight at its bound: hold the weights
+        hold.update({name: params[name] for name in weights})
+    natural = layout.held(hold, natural=True)
+    names = natural.coordinate_names
+    if evaluated is not None and not at_bound:
+        jac, prediction = evaluated[1:]
+    else:
+        q = natural.unbounded(params)
+        jac, prediction = (np.asarray(a) for a in jacobian_and_prediction(natural, jnp.asarray(q), args))
+    matrix = covariance_from_jacobian(jac, scale) if names else np.zeros((0, 0))
+    derived: tuple[str, ...] = ()
+    if weights_natural:  # w_{K-1} = 1 − Σ others: var = 1ᵀ C 1 over the weight block
+        block = np.zeros(len(names))
+        block[len(natural.free) :] = -1.0
+        extended = np.zeros((len(names) + 1, len(names) + 1))
+        extended[:-1, :-1] = matrix
+        extended[-1, :-1] = extended[:-1, -1] = matrix @ block
+        extended[-1, -1] = block @ matrix @ block
+        matrix, derived = extended, (weights[-1],)
+    return _Covariance(matrix, names + derived, derived, jac, prediction)
+
+
+def _verdict(layout: ParameterLayout, covariance: _Covariance, args, optimum: _Optimum, scale: float):
+    """(converged, status, message, EDM): the solver's status, or converged by MINUIT's EDM test at the step limit."""
+    converged, status = optimum.result_index == 0, status_name(optimum.result_index)
+    message = status_message(optimum.result_index) or "converged"
+    edm = None
+    if not converged and status in STEP_LIMITS and covariance.names:
+        # LM stopped at its step limit: it may be creeping along a flat valley at its minimum (a
+        # misspecified mixture does). MINUIT's test (James & Roos 1975) decides: the estimated
+        # distance to the minimum, EDM = rᵀJ (JᵀJ)⁻¹ Jᵀr, the χ² a Gauss–Newton step would still gain
+        # (in units of the scale of the covariance).
+        jac = covariance.jacobian
+        y, factor, offset, slope = args[2:]
+        prediction = jnp.asarray(covariance.prediction).reshape(y.shape)
+        r = np.asarray(residual_vector(prediction, y, factor, offset, slope, layout.logarithmic))
+        gauss_newton = np.linalg.lstsq(jac, r, rcond=None)[0]
+        edm = float(np.sum((jac @ gauss_newton) ** 2)) / scale
+        if edm < EDM_TOLERANCE:
+            converged, status = True, "converged_by_edm"
+            message = (
+                f"converged: the step limit was reached {edm:.1e} in χ² from the minimum "
+                f"(estimated distance to minimum < {EDM_TOLERANCE:g}, MINUIT's criterion)"
+            )
+    return converged, status, message, edm

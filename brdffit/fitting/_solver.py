@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -57,16 +58,31 @@ def status_message(index: int) -> str:
     return " ".join(text.split())
 
 
-@partial(jit, static_argnums=(0, 3, 4, 5))
-def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max_steps: int):
+class Solutions(NamedTuple):
+    """What ``solve_batch`` returns, one row per start: the solutions, optimistix's result indices
+    (0: converged; see ``status_name``), the steps taken and the costs Σ r²."""
+
+    values: Any
+    results: Any
+    steps: Any
+    costs: Any
+
+
+def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max_steps: int) -> Solutions:
     """Solve ``min ||residuals(u, args)||²`` from each row of ``starts``, one after another.
 
-    Returns (solutions, result indices, step counts, costs Σ r²).  The starts
+    Returns the ``Solutions``.  The starts
     go through ``jax.lax.map``, not ``vmap``: a vmapped while loop batches
     every linear solve and runs until its slowest member stops, a larger
     program that on a CPU takes longer to compile and to run than the
     single start's loop repeated (``CHANGELOG.md``, ``benchmarks/bench_compile.py``).
     """
+    return Solutions(*_solve_starts(residuals, starts, args, rtol, atol, max_steps))
+
+
+# a plain tuple out of the program: a stored export (``brdffit/_caches.py``) serialises no NamedTuple
+@partial(jit, static_argnums=(0, 3, 4, 5))
+def _solve_starts(residuals: Callable, starts, args, rtol: float, atol: float, max_steps: int) -> tuple:
     import optimistix as optx
 
     from ._lm import levenberg_marquardt
@@ -79,7 +95,7 @@ def solve_batch(residuals: Callable, starts, args, rtol: float, atol: float, max
         return solution.value, result_index(solution.result), solution.stats["num_steps"], jnp.sum(r * r)
 
     if starts.shape[0] == 1:  # one start (the continuation after the screen, multistart=1): no loop around it
-        return jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], one(starts[0]))
+        return tuple(jnp.asarray(a)[None] for a in one(starts[0]))
     return jax.lax.map(one, starts)
 
 
@@ -108,7 +124,7 @@ def covariance_from_jacobian(jac: np.ndarray, scale: float = 1.0) -> np.ndarray:
     return covariance
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class LeastSquaresResult:
     """Solution of a generic least-squares problem, with standard errors."""
 
@@ -164,14 +180,14 @@ def least_squares(
     covariance = covariance_from_jacobian(jac, scale)
     index = int(results[0])
     result = LeastSquaresResult(
-        np.asarray(x),
-        np.sqrt(np.diag(covariance)),
-        covariance,
-        chi2,
-        dof,
-        int(steps[0]),
-        status_name(index),
-        status_message(index),
+        x=np.asarray(x),
+        stderr=np.sqrt(np.diag(covariance)),
+        covariance=covariance,
+        chi2=chi2,
+        dof=dof,
+        steps=int(steps[0]),
+        status=status_name(index),
+        message=status_message(index),
     )
     if throw and not result.converged:
         raise ConvergenceError(f"least squares did not converge: {result.status}: {result.message}", result)

@@ -180,7 +180,9 @@ def _lobe_values(model: Model, shapes, wi, wo):
     return jnp.stack(columns, axis=-1)
 
 
-def starting_points(measurements, model, data, theta_h, init, fix, limits, count, directions) -> list[dict[str, float]]:
+def starting_points(
+    measurements, model, data, *, theta_h, init, fix, limits, count, directions
+) -> list[dict[str, float]]:
     """Starting points: a roughness grid with linear amplitudes, the user's init, the fixed values.
 
     ``directions``: (ωi, ωo), already on the device.

@@ -212,11 +212,8 @@ class Model:
                     # same-family components start ordered from smooth to rough
                     default = p.default / 4.0**rank if p.kind == "exponent" else p.default * 2.0**rank
                 specs.append(p.renamed(self._suffix(p.name, index), default))
-        if self.is_mixture:
-            for index in range(len(self.lobes)):
-                specs.append(
-                    ParamSpec(f"w_{index}", 1.0 / len(self.lobes), 0.0, 1.0, "fraction", f"weight of lobe {index}")
-                )
+        for index, name in enumerate(self.weight_names):
+            specs.append(ParamSpec(name, 1.0 / len(self.lobes), 0.0, 1.0, "fraction", f"weight of lobe {index}"))
         object.__setattr__(self, "param_specs", tuple(specs))
 
     # -- description -------------------------------------------------------
@@ -249,6 +246,11 @@ class Model:
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.param_specs)
+
+    @property
+    def weight_names(self) -> tuple[str, ...]:
+        """A mixture's weights, ``("w_0", …, "w_{K−1}")``; ``()`` for one lobe."""
+        return tuple(f"w_{k}" for k in range(len(self.lobes))) if self.is_mixture else ()
 
     @property
     def spec(self) -> dict[str, ParamSpec]:
@@ -293,7 +295,7 @@ class Model:
         for p in self.param_specs:
             p.check(values[p.name])
         if self.is_mixture:
-            total = sum(values[f"w_{k}"] for k in range(len(self.lobes)))
+            total = sum(values[name] for name in self.weight_names)
             if abs(total - 1.0) > 1e-9:
                 raise ValueError(f"mixture weights of {self.name} sum to {total:g}, not 1")
         return values
@@ -306,7 +308,7 @@ class Model:
         """
         values = dict(params)
         if self.is_mixture:
-            last, others = f"w_{len(self.lobes) - 1}", [f"w_{k}" for k in range(len(self.lobes) - 1)]
+            *others, last = self.weight_names
             if last not in values and all(w in values for w in others):
                 values[last] = 1.0 - sum(values[w] for w in others)
         return values
@@ -318,11 +320,10 @@ class Model:
         """
         values = self.defaults()
         values.update(params)
-        if self.is_mixture:
-            last = f"w_{len(self.lobes) - 1}"
-            given = [k for k in range(len(self.lobes)) if f"w_{k}" in params]
-            if last not in params and given:
-                values[last] = 1.0 - sum(float(values[f"w_{k}"]) for k in range(len(self.lobes) - 1))
+        if any(name in params for name in self.weight_names):
+            # the others' defaults stand in for weights left out, then the last weight's rule
+            last = self.weight_names[-1]
+            values = self.with_last_weight({n: v for n, v in values.items() if n != last or last in params})
         return self.canonical(self.validate(values))
 
     def canonical(self, params: Mapping[str, float]) -> dict[str, float]:

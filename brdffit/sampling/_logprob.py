@@ -14,8 +14,7 @@ from jax.sharding import NamedSharding, PartitionSpec
 from .. import devices
 from .._choices import LIKELIHOODS  # noqa: F401 — JAX-free, so the CLI lists them without JAX
 from ..data import Measurements
-from ..fitting._layout import Layout
-from ..fitting._residuals import prepare, residual_vector
+from ..fitting import ParameterLayout, prepare, residual_vector
 from ._priors import Prior
 
 
@@ -23,7 +22,7 @@ from ._priors import Prior
 class Target:
     """The static part of a log-probability (hashable: a jit static argument)."""
 
-    layout: Layout  # natural coordinates: free params, then w_0 … w_{K−2}
+    layout: ParameterLayout  # natural coordinates: free params, then w_0 … w_{K−2}
     priors: tuple[tuple[str, Prior, float, float], ...]  # (name, prior, lower, upper) per free param
     likelihood: str
     nuisance: bool  # ln_sigma is sampled

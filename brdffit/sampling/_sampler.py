@@ -37,10 +37,8 @@ import numpy as np
 from .. import devices
 from .._numerics import float64
 from ..data import Measurements
-from ..fitting import FitResult
+from ..fitting import FitResult, fixed_values, parameter_layout, sample_mask
 from ..fitting import fit as run_fit
-from ..fitting._layout import Layout
-from ..fitting._residuals import sample_mask
 from . import _labels, _logprob  # _logprob read at call time, so the threshold and the builder can be replaced in tests
 from ._diagnostics import TAU_FACTOR, TAU_MARGIN, chain_diagnostics
 from ._logprob import LIKELIHOODS, Target, in_halves, likelihood_arguments
@@ -48,7 +46,8 @@ from ._priors import Prior, default_prior, parse_prior
 from ._result import Posterior
 
 
-def _resolve_priors(model, free, bounds, priors: Mapping[str, Any]) -> tuple[dict[str, Prior], dict[str, float]]:
+def _resolve_priors(model, bounds, priors: Mapping[str, Any]) -> tuple[dict[str, Prior], dict[str, float]]:
+    """The priors of the free parameters and the values of those fixed by a ``fixed(…)`` prior."""
     chosen, fixed = {}, {}
     unknown = [name for name in priors if name not in model.param_names]
     if unknown:
@@ -56,8 +55,7 @@ def _resolve_priors(model, free, bounds, priors: Mapping[str, Any]) -> tuple[dic
             f"priors: unknown parameter(s) {', '.join(unknown)} for model {model.name}; "
             f"its parameters are {', '.join(model.param_names)}"
         )
-    weights = [f"w_{k}" for k in range(len(model.lobes))] if model.is_mixture else []
-    for name in weights:
+    for name in model.weight_names:
         if name in priors:
             prior = parse_prior(priors[name])
             if prior.kind != "fixed":
@@ -65,21 +63,15 @@ def _resolve_priors(model, free, bounds, priors: Mapping[str, Any]) -> tuple[dic
                     f"prior on {name}: mixture weights take a flat Dirichlet prior; only fixed(…) may be given"
                 )
             fixed[name] = prior.a
-    if fixed and len(weights) == 2 and len(fixed) == 1:
-        given = next(iter(fixed))
-        fixed[weights[1 - weights.index(given)]] = 1.0 - fixed[given]
-    if fixed and (len(fixed) != len(weights) or abs(sum(fixed.values()) - 1.0) > 1e-9):
-        raise ValueError("fix all mixture weights (summing to 1) or none")
     for spec in model.param_specs:
-        if spec.name in weights:
+        if spec.name in model.weight_names:
             continue
         prior = parse_prior(priors[spec.name]) if spec.name in priors else default_prior(spec, *bounds[spec.name])
         if prior.kind == "fixed":
-            spec.check(prior.a)
             fixed[spec.name] = prior.a
         else:
             chosen[spec.name] = prior
-    return chosen, fixed
+    return chosen, fixed_values(model, fixed)  # checked, and a mixture's weights completed
 
 
 AUTO_BLOCK = 500  # steps="auto": the chain is checked after every block of this many steps
@@ -166,7 +158,7 @@ def posterior(
     if steps < 2 or not 0 <= burn < steps or thin < 1:
         raise ValueError(f"need steps ≥ 2, 0 ≤ burn < steps and thin ≥ 1 (got steps={steps}, burn={burn}, thin={thin})")
     bounds = {p.name: (p.lower, p.upper) for p in model.param_specs}
-    chosen, fixed = _resolve_priors(model, None, bounds, dict(priors or {}))
+    chosen, fixed = _resolve_priors(model, bounds, dict(priors or {}))
 
     loss = {
         "gaussian": "chi2" if not nuisance else "absolute",
@@ -180,9 +172,14 @@ def posterior(
     elif fit.model != model:
         raise ValueError(f"the fit is of {fit.model.name}, not {model.name}")
     fit = _labels.relabelled_fit(fit, fixed)  # a mixture's same-family lobes, smooth to rough
-    weights_free = model.is_mixture and not any(f"w_{k}" in fixed for k in range(len(model.lobes)))
-    free = tuple((name, "identity", *prior.support(*bounds[name])) for name, prior in chosen.items())
-    layout = Layout(model, free, tuple(sorted(fixed.items())), weights_free, loss == "log", natural=True)
+    layout = parameter_layout(
+        model,
+        fix=fixed,
+        bounds={name: prior.support(*bounds[name]) for name, prior in chosen.items()},
+        logarithmic=loss == "log",
+        natural=True,
+    )
+    weights_free = layout.weights_free
     target = Target(
         layout,
         tuple((name, chosen[name], *bounds[name]) for name in chosen),
@@ -261,7 +258,7 @@ def posterior(
     if store is not None:
         diagnostics["checkpoint"] = str(store.path)
         diagnostics["resumed_at"] = store.resumed_at or None
-    derived = (f"w_{len(model.lobes) - 1}",) if weights_free else ()
+    derived = model.weight_names[-1:] if weights_free else ()
     prior_text = {name: str(prior) for name, prior in chosen.items()}
     if nuisance:
         prior_text["ln_sigma"] = "uniform(-20, 5)"

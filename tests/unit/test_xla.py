@@ -69,7 +69,7 @@ def test_models_and_layouts_name_their_stored_programs_by_cache_key():
     assert len(keys) == 7  # channels, options, wavelengths and the lobes' description all tell programs apart
     layout = Layout(mono, (("sigma", "log", 1e-3, 2.0),), (("kd", 0.1), ("ks", 0.5)), False, True)
     key = _screen._export_key((layout, 1e-10, 1e-12, 40, True, np.zeros((1, 1)), ()))
-    assert key == f"jit|brdffit.fitting._single._screen|Layout({layout.cache_key()}), 1e-10, 1e-12, 40, True"
+    assert key == f"jit|brdffit.fitting._single._screen|ParameterLayout({layout.cache_key()}), 1e-10, 1e-12, 40, True"
     assert " at 0x" not in key
 
 
