@@ -48,7 +48,11 @@ lays it out, and libbsdf (``Reader/ZemaxBsdfReader.cpp``) and Ansys'
 The writer needs measurements on a grid of this format (every incidence and
 rotation × every azimuth × every radial angle above the surface), as a file
 read here is; it writes 0 below the surface and computes each block's TIS
-as 0 (unknown) unless the metadata holds the file's own.
+as 0 (unknown) unless the metadata holds the file's own.  It recovers each
+sample's radial and azimuth angles from its direction, takes recovered angles
+within a micro-degree of each other as one grid angle, and writes the one
+specular sample of each block (radial 0) on every azimuth's row, so that a
+file read here is written back on the grid it was read from.
 """
 
 from __future__ import annotations
@@ -69,7 +73,9 @@ SYMMETRIES = {
     "asymmetrical": "Asymmetrical",
     "asymmetrical4d": "ASymmetrical4D",
 }
-_DECIMALS = 6  # grid angles are identified to a micro-degree when writing
+_DECIMALS = 6  # a recovered grid angle is written to a micro-degree
+_SNAP = 1e-6  # degrees: recovered angles at most this far from a neighbour are one grid angle
+_HORIZON = 1e-12  # a cell whose cos θo is at most this is below the surface: not read, written as 0
 
 
 class _Tokens:
@@ -191,7 +197,7 @@ def read_zemax(path) -> Measurements:
     # the specular direction (radial 0) is one measurement, repeated on every azimuth's row: read it once
     first_azimuth = np.arange(len(azimuths))[None, None, :, None] == 0
     repeated = ((rad == 0) & ~first_azimuth).ravel()
-    above = (wo[:, 2] > 1e-12) & ~repeated
+    above = (wo[:, 2] > _HORIZON) & ~repeated
     theta_o, phi_o = degrees_from_vectors(wo[above])
     metadata = {
         "format": "zemax",
@@ -224,10 +230,29 @@ def scatter_angles(measurements: Measurements):
     """(radial, azimuth) in degrees of every sample in the specular frame of its incidence."""
     x, y, mirror = specular_frame(measurements.theta_i, measurements.phi_i)
     _, wo = measurements.directions()
-    radial = np.degrees(np.arccos(np.clip(np.sum(wo * mirror, axis=1), -1.0, 1.0)))
+    # atan2(|ωo × ωr|, ωo · ωr), not arccos(ωo · ωr): arccos puts the mirror direction itself up to ~1e-6° off 0
+    radial = np.degrees(np.arctan2(np.linalg.norm(np.cross(wo, mirror), axis=1), np.sum(wo * mirror, axis=1)))
     azimuth = np.mod(np.degrees(np.arctan2(np.sum(wo * y, axis=1), np.sum(wo * x, axis=1))), 360.0)
     azimuth[np.isclose(radial, 0.0, atol=1e-9)] = 0.0  # the specular direction itself has no azimuth
     return radial, azimuth
+
+
+def _grid_axis(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(axis, index): the grid angles that recovered ``angles`` (degrees) sample, sorted, and each one's place.
+
+    Sorted angles at most ``_SNAP`` apart are one grid angle (a chain of such steps too), written as its
+    group's midpoint to ``_DECIMALS`` places.  Grouping by gaps, not by rounding each angle, keeps together
+    two recoveries of one angle that fall either side of a rounding boundary (29.9999995° and 30.0000005°).
+    Groups lie more than ``_SNAP`` apart, so no two midpoints round to one value.
+    """
+    order = np.argsort(angles, kind="stable")
+    ordered = np.asarray(angles, float)[order]
+    begins = np.diff(ordered, prepend=-np.inf) > _SNAP  # where a new grid angle begins
+    starts = np.flatnonzero(begins)
+    ends = np.append(starts[1:], len(ordered)) - 1
+    index = np.empty(len(ordered), dtype=int)
+    index[order] = np.cumsum(begins) - 1
+    return np.round(0.5 * (ordered[starts] + ordered[ends]), _DECIMALS) + 0.0, index  # + 0.0: no -0.0
 
 
 def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) -> Path:
@@ -248,36 +273,32 @@ def write_zemax(measurements: Measurements, path, *, overwrite: bool = False) ->
 
         samples = linear_srgb_to_xyz(samples)
     radial, azimuth = scatter_angles(measurements)
-    radial, azimuth = np.round(radial, _DECIMALS), np.mod(np.round(azimuth, _DECIMALS), 360.0)
-    specular = radial == 0.0
-    keys = [
-        np.round(np.mod(measurements.phi_i, 360.0), _DECIMALS),
-        np.round(measurements.theta_i, _DECIMALS),
-        azimuth,
-        radial,
-    ]
-    axes = [np.unique(k) for k in keys]
-    axes[2] = np.unique(azimuth[~specular]) if (~specular).any() else np.zeros(1)
-    cells = int(np.prod([len(a) for a in axes], dtype=float))
+    azimuth[azimuth > 360.0 - _SNAP] = 0.0  # the azimuth is circular: just short of 360° is 0°
+    rotation = np.mod(measurements.phi_i, 360.0)
+    rotation[rotation > 360.0 - _SNAP] = 0.0
+    (axis_r, r), (axis_i, i), (axis_k, k) = (_grid_axis(a) for a in (rotation, measurements.theta_i, radial))
+    # the specular direction (radial 0) has no azimuth: one sample, copied onto every azimuth's row below
+    specular = axis_k[k] == 0.0
+    axis_a, a = _grid_axis(azimuth[~specular]) if (~specular).any() else (np.zeros(1), np.zeros(0, int))
+    axes = [axis_r, axis_i, axis_a, axis_k]
+    cells = int(np.prod([len(axis) for axis in axes], dtype=float))
+    shape = " × ".join(str(len(axis)) for axis in axes)
     if cells > 10 * len(measurements) + 1000:  # scattered samples: their grid would be mostly holes
         raise ValueError(
-            f"{path}: the measurements are not on a Zemax grid (their angles span "
-            f"{' × '.join(str(len(a)) for a in axes)} rotation × incidence × azimuth × radial values "
-            f"for {len(measurements)} samples)"
+            f"{path}: the measurements are not on a Zemax grid (their angles span {shape} rotation × incidence × "
+            f"azimuth × radial values for {len(measurements)} samples)"
         )
-    table = np.full([*(len(a) for a in axes), len(sets)], np.nan)
-    r, i, k = (np.searchsorted(axes[n], keys[n]) for n in (0, 1, 3))
-    table[r[~specular], i[~specular], np.searchsorted(axes[2], azimuth[~specular]), k[~specular]] = samples[~specular]
+    table = np.full([*(len(axis) for axis in axes), len(sets)], np.nan)
+    table[r[~specular], i[~specular], a, k[~specular]] = samples[~specular]
     for rr, ii, kk, value in zip(r[specular], i[specular], k[specular], samples[specular]):
         table[rr, ii, :, kk] = value  # the specular value on every azimuth's row, as the format repeats it
-    below = np.repeat(grid_directions(*np.meshgrid(*axes, indexing="ij"))[:, 2] <= 1e-12, len(sets))
+    below = np.repeat(grid_directions(*np.meshgrid(*axes, indexing="ij"))[:, 2] <= _HORIZON, len(sets))
     flat = table.ravel()
     missing = np.isnan(flat) & ~below
     if missing.any():
         raise ValueError(
-            f"{path}: the measurements are not on a Zemax grid ({' × '.join(str(len(a)) for a in axes)} rotation × "
-            f"incidence × azimuth × radial angles, {int(missing.sum()) // len(sets)} cells above the surface "
-            "without a sample)"
+            f"{path}: the measurements are not on a Zemax grid ({shape} rotation × incidence × azimuth × radial "
+            f"angles, {int(missing.sum()) // len(sets)} cells above the surface without a sample)"
         )
     flat[below & np.isnan(flat)] = 0.0
     table = flat.reshape(table.shape)

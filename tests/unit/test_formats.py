@@ -20,6 +20,7 @@ from brdffit import MeasurementFileError, Measurements
 from brdffit.cli import main
 from brdffit.io import FORMATS, detect, read_measurements, write_measurements
 from brdffit.io.utia import SHAPE, grid_angles, read_utia_table
+from tests.cli_run import run
 
 ANGLES = ("theta_i", "phi_i", "theta_o", "phi_o")
 
@@ -187,6 +188,57 @@ def test_zemax_xyz_files_are_linear_srgb_both_ways(tmp_path):
     body = write_measurements(grey, tmp_path / "grey.bsdf").read_text().split("DataBegin")
     first = [float(block.split("TIS")[1].split()[1]) for block in body[1:]]  # the first value of each data set
     np.testing.assert_allclose(np.array(first) / first[1], [0.95047, 1.0, 1.08883], atol=2e-4)
+
+
+def _scatterometer_bsdf(path):
+    """A Zemax file laid out as a scatterometer's MATLAB exporter writes it: tab separated under a ``#`` block,
+    ``PlaneSymmetrical``, azimuths 0:10:180, the radial angles listed, four incidences (at 80°, arccos of
+    ωo · ωr puts the mirror direction 9e-7° off radial 0), the specular value on every azimuth's row at
+    radial 0, and 0 at or below the horizon.  Values: Lambert (ρ = 0.3) + a Gaussian lobe (8°) about the
+    mirror direction."""
+    incidences, azimuths = (0.0, 30.0, 60.0, 80.0), np.arange(0.0, 181.0, 10.0)
+    radials = np.array([0.0, 5, 10, 15, 20, 30, 40, 50, 60, 70, 80, 90])
+    lines = ["# BSDF of sample 7, exported 2026-12-22", "# units: 1/sr", "Source\tMeasured"]
+    lines += ["Symmetry\tPlaneSymmetrical", "SpectralContent\tMonochrome", "ScatterType\tBRDF"]
+    lines += ["SampleRotation\t1", "0", "AngleOfIncidence\t4", "\t".join(f"{t:g}" for t in incidences)]
+    lines += ["ScatterAzimuth\t19", "\t".join(f"{a:g}" for a in azimuths)]
+    lines += ["ScatterRadial\t12", "\t".join(f"{r:g}" for r in radials), "", "Monochrome", "DataBegin"]
+    r = np.radians(radials)
+    value = 0.3 / np.pi + 4.0 * np.exp(-((radials / 8.0) ** 2))
+    for theta_i in incidences:
+        lines.append(f"TIS\t{0.3 + theta_i / 1000:g}")
+        t = np.radians(theta_i)
+        for a in np.radians(azimuths):
+            # cos θo of the cell: azimuth 0° tilts from the mirror direction towards the normal
+            cos_o = np.cos(r) * np.cos(t) + np.sin(r) * np.cos(a) * np.sin(t)
+            lines.append("\t".join(f"{v:.6e}" if c > 1e-9 else "0" for v, c in zip(value, cos_o)))
+    path.write_text("\n".join([*lines, "DataEnd"]) + "\n")
+    return path
+
+
+def _words(path):
+    """The file's words outside ``#`` lines, numbers as floats: what a Zemax reader sees of it."""
+    words = [w for line in path.read_text().splitlines() if not line.startswith("#") for w in line.split()]
+    return [float(w) if w[0].isdigit() or w[0] == "-" else w for w in words]
+
+
+def test_zemax_file_of_a_scatterometer_is_written_back_on_its_grid(tmp_path, capsys):
+    source = _scatterometer_bsdf(tmp_path / "sample.bsdf")
+    m = read_measurements(source)
+    assert len(m) < 4 * 19 * 12  # the specular copies and the cells below the surface are not read
+    path = write_measurements(m, tmp_path / "again.bsdf")
+    # the same header, grid, TIS and table, every specular copy and 0 below the surface included
+    assert _words(path) == _words(source)
+    back = read_measurements(path)
+    np.testing.assert_array_equal(back.values, m.values)
+    for angle in ANGLES:
+        np.testing.assert_allclose(getattr(back, angle), getattr(m, angle), atol=1e-9)
+    code, out, err = run(capsys, "convert", source, tmp_path / "out.bsdf", "--to", "zemax")
+    assert code == 0, err
+    assert _words(tmp_path / "out.bsdf") == _words(source)
+    # one sample short is still not a grid, and the error says how many cells lack one
+    with pytest.raises(ValueError, match=r"4 × 19 × 12 rotation × incidence × azimuth × radial angles, 1 cells"):
+        write_measurements(m.select(np.arange(len(m)) != 100), tmp_path / "short.bsdf")
 
 
 def test_utia_grid_round_trip_and_interpolation(tmp_path, rng):
