@@ -43,8 +43,8 @@ from ..io._atomic import atomic_write
 from ..models import ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
 from ..models._safe import clamp_cosine
 from ..report.json import _clean
-from . import EXTENSIONS
 from . import refit as rf
+from ._targets import EXTENSIONS
 from .common import ExportResult, FittedMaterial, conversion
 from .lobes import ANISOTROPIC
 

@@ -33,8 +33,8 @@ import numpy as np
 
 from ..io._atomic import atomic_write
 from ..report.json import _clean
-from . import DISTRIBUTIONS
 from . import refit as rf
+from ._targets import DISTRIBUTIONS
 from .common import ExportResult, FittedMaterial, conversion
 from .lobes import ANISOTROPIC, fit_lobe_sum, lobe_conversions, map_lobes
 

@@ -59,7 +59,7 @@ def material_of(stored: StoredPosterior, params: dict[str, float], name: str):
 
 
 def _plan(stored, params, to, name, options):
-    from . import plan
+    from ._export import plan
 
     return plan(material_of(stored, params, name), to, **options)
 
@@ -128,7 +128,8 @@ def export_posterior(
     before any is written; each is written atomically.
     """
     from ..sampling import read_posterior
-    from . import check_output, with_validity, write
+    from ._export import with_validity, write
+    from ._targets import check_output
 
     stored = read_posterior(folder)
     name = name or stored.model.name.replace("+", "_")

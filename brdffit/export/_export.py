@@ -1,0 +1,87 @@
+"""An export's steps, whatever the target: load the fit, plan the target's material, add its validity, write it.
+
+``export`` is ``check_output`` → ``plan`` → ``with_validity`` → ``write``;
+``brdffit export`` and ``brdffit.export.posterior`` call the same steps.  The
+target modules (``mitsuba``, ``gltf``, ``materialx``, ``maps``) are imported
+inside the functions, so that importing this module imports neither numpy
+nor JAX.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ._targets import check_output, check_target
+
+
+def load(fit: Any, model: str | None = None):
+    """A ``brdffit.export.common.FittedMaterial`` from a fit JSON path, its dict, or a FitResult."""
+    from .common import FittedMaterial, from_dict, read_fit
+
+    if isinstance(fit, FittedMaterial):
+        return fit
+    if isinstance(fit, (str, Path)):
+        return read_fit(fit, model)
+    if isinstance(fit, Mapping):
+        return from_dict(fit, model=model)
+    if hasattr(fit, "to_dict"):
+        return from_dict(fit.to_dict(), model=model)
+    raise TypeError(f"cannot export {type(fit).__name__}: give a fit JSON path, its dict or a FitResult")
+
+
+def plan(fit: Any, to: str, **options):
+    """The export of ``fit`` to ``to`` without writing: an ``brdffit.export.common.ExportResult``.
+
+    Options: ``distribution`` (mitsuba: ``auto``, ``beckmann``, ``ggx``),
+    ``extensions`` (gltf: ``auto``, ``none``, ``specular``), ``collapse``
+    (gltf: refit one lobe to a mixture), ``model`` (which fit of a comparison JSON).
+    """
+    check_target(to)
+    material = load(fit, options.pop("model", None))
+    if to == "mitsuba":
+        from .mitsuba import plan as target_plan
+    elif to == "gltf":
+        from .gltf import plan as target_plan
+    else:
+        from .materialx import plan as target_plan
+    return target_plan(material, **options)
+
+
+def with_validity(result):
+    """``result`` with the fitted material's physical validity (``brdffit.report.validity``) in its metadata."""
+    import dataclasses
+
+    from ..report.validity import physical_validity
+
+    validity = physical_validity(result.material.model, result.material.params)
+    return dataclasses.replace(result, extra={**result.extra, "validity": validity})
+
+
+def write(result, out, overwrite: bool = False, protect=()) -> Path:
+    """Write an ``brdffit.export.common.ExportResult`` to ``out`` (atomically)."""
+    if result.target == "mitsuba":
+        from .mitsuba import write as target_write
+    elif result.target == "gltf":
+        from .gltf import write as target_write
+    else:
+        from .materialx import write as target_write
+    return target_write(result, out, overwrite=overwrite, protect=protect)
+
+
+def export(fit: Any, to: str, out, *, overwrite: bool = False, **options):
+    """Plan and write: ``export("fit.json", "gltf", "material.gltf")``; returns the ExportResult."""
+    inputs = [fit] if isinstance(fit, (str, Path)) else []
+    check_output(to, out, overwrite, inputs)
+    result = with_validity(plan(fit, to, **options))
+    write(result, out, overwrite=overwrite, protect=inputs)
+    return result
+
+
+def export_maps(folder, out, *, overwrite: bool = False, name: str | None = None) -> dict:
+    """An SVBRDF maps folder (maps.json + params.exr) → a glTF texture set; returns the summary."""
+    from .maps import export_maps as write_maps
+    from .maps import read_maps
+
+    return write_maps(read_maps(folder), out, overwrite=overwrite, name=name)
