@@ -35,7 +35,7 @@ SOURCES = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PublishedFit:
     """One line of a published table: ``diffuse`` (r, g, b) Lambertian albedo and the lobe's ``params``."""
 
@@ -151,7 +151,9 @@ def parse_line(text: str, table: str = "", line: int = 0) -> PublishedFit:
         raise TableError(f"{where}: the Lambertian albedo must be [r, g, b]")
     if lobe_args:
         raise TableError(f"{where}: {model}: parameters must be named")
-    return PublishedFit(material, model, tuple(albedo), lobe_kwargs, table, line)
+    return PublishedFit(
+        material=material, model=model, diffuse=tuple(albedo), params=lobe_kwargs, table=table, line=line
+    )
 
 
 def _table_path(name: str) -> Path:

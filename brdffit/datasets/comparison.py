@@ -201,17 +201,17 @@ def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | Non
         timing[table] = time.perf_counter() - t0
         pick = lambda a, b, t=take_second: np.where(t.reshape((-1,) + (1,) * (a.ndim - 1)), b, a)
         result = BatchResult(
-            first.model,
-            first.loss,
-            first.names,
-            pick(first.values, second.values),
-            pick(first.stderr, second.stderr),
-            pick(first.status, second.status),
-            first.steps + second.steps,
-            pick(first.chi2, second.chi2),
-            first.dof,
-            first.starts,
-            first.statistics,
+            model=first.model,
+            loss=first.loss,
+            names=first.names,
+            values=pick(first.values, second.values),
+            stderr=pick(first.stderr, second.stderr),
+            status=pick(first.status, second.status),
+            steps=first.steps + second.steps,
+            chi2=pick(first.chi2, second.chi2),
+            dof=first.dof,
+            starts=first.starts,
+            statistics=first.statistics,
         )
         ours = metric(
             problems,

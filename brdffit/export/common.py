@@ -194,7 +194,7 @@ def from_result(result, name: str = "material") -> FittedMaterial:
     return from_dict(result.to_dict(), name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ExportResult:
     """An export: the renderer's document, how it was derived and how well it reproduces the fit.
 

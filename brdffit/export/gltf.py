@@ -334,16 +334,16 @@ def plan(
             )
         )
     return ExportResult(
-        "gltf",
-        material,
-        None,
-        target.label,
-        exact is not None,
-        tuple(conversions),
-        metrics,
-        refit_info,
-        tuple(notes),
-        {"renderer_values": values, "_target": target},
+        target="gltf",
+        material=material,
+        document=None,
+        construction=target.label,
+        exact=exact is not None,
+        conversions=tuple(conversions),
+        metrics=metrics,
+        refit=refit_info,
+        notes=tuple(notes),
+        extra={"renderer_values": values, "_target": target},
     )
 
 

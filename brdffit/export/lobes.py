@@ -89,7 +89,7 @@ def sampling_widths(mappings: list[LobeMapping]) -> list[tuple[float, float]]:
     return [m.widths for m in mappings]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class LobeSumFit:
     """The outcome of ``fit_lobe_sum``: target, values, metrics, and the refit (None when exact)."""
 
@@ -112,11 +112,18 @@ def fit_lobe_sum(
     exact = all(m.exact for m in mappings)
     if exact:
         return LobeSumFit(
-            target, values, True, rf.compare(target, values, material.model, material.params, dirs), None, dirs
+            target=target,
+            values=values,
+            exact=True,
+            metrics=rf.compare(target, values, material.model, material.params, dirs),
+            refit=None,
+            directions=dirs,
         )
     result = rf.refit(target, material.model, material.params, dirs, refit_starts(values, mappings))
     refit_info = {"target": target.label, "status": result.status, "starts": result.starts, "values": result.values}
-    return LobeSumFit(target, result.values, False, result.metrics, refit_info, dirs)
+    return LobeSumFit(
+        target=target, values=result.values, exact=False, metrics=result.metrics, refit=refit_info, directions=dirs
+    )
 
 
 def lobe_conversions(

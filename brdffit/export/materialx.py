@@ -93,16 +93,17 @@ def plan(material: FittedMaterial, directions: rf.Directions | None = None) -> E
         )
     )
     return ExportResult(
-        "materialx",
-        material,
-        None,
-        "add of oren_nayar_diffuse_bsdf (Lambertian) and generalized_schlick_bsdf (GGX, constant Fresnel a_k)",
-        fit.exact,
-        tuple(conversions),
-        fit.metrics,
-        fit.refit,
-        tuple(notes),
-        {"renderer_values": fit.values, "energy_compensation": compensation, "_target": fit.target},
+        target="materialx",
+        material=material,
+        document=None,
+        construction="add of oren_nayar_diffuse_bsdf (Lambertian) and generalized_schlick_bsdf "
+        "(GGX, constant Fresnel a_k)",
+        exact=fit.exact,
+        conversions=tuple(conversions),
+        metrics=fit.metrics,
+        refit=fit.refit,
+        notes=tuple(notes),
+        extra={"renderer_values": fit.values, "energy_compensation": compensation, "_target": fit.target},
     )
 
 

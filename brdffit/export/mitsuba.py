@@ -153,16 +153,16 @@ def plan(material: FittedMaterial, distribution: str = "auto", directions: rf.Di
         )
     )
     return ExportResult(
-        "mitsuba",
-        material,
-        bsdf,
-        construction,
-        fit.exact,
-        tuple(conversions),
-        fit.metrics,
-        fit.refit,
-        tuple(notes),
-        {"renderer_values": fit.values},
+        target="mitsuba",
+        material=material,
+        document=bsdf,
+        construction=construction,
+        exact=fit.exact,
+        conversions=tuple(conversions),
+        metrics=fit.metrics,
+        refit=fit.refit,
+        notes=tuple(notes),
+        extra={"renderer_values": fit.values},
     )
 
 

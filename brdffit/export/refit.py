@@ -421,7 +421,7 @@ def _solver_args(f_source: np.ndarray, dirs: Directions):
     return (jnp.asarray(dirs.wi), jnp.asarray(dirs.wo), jnp.asarray(f_source), jnp.asarray(sqrt_weight))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RefitResult:
     """The refitted target parameters and how well they reproduce the source."""
 
@@ -454,12 +454,12 @@ def refit(
     f_target = target_values(target, values, dirs)
     status = status_name(int(results[best]))
     return RefitResult(
-        target,
-        values,
-        residual_metrics(f_target, f_source, specular, dirs),
-        status == "successful",
-        status,
-        len(starts),
+        target=target,
+        values=values,
+        metrics=residual_metrics(f_target, f_source, specular, dirs),
+        converged=status == "successful",
+        status=status,
+        starts=len(starts),
     )
 
 

@@ -23,7 +23,7 @@ from ..data import Measurements
 _SNIFF_BYTES = 4096
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Format:
     """A file format: its name, extensions, reader and (for exchange formats) writer.
 
@@ -126,49 +126,65 @@ FORMATS: dict[str, Format] = {
     f.name: f
     for f in (
         Format(
-            "csv",
-            "brdffit measurement CSV",
-            (".csv",),
-            "csv:read_csv",
-            "csv:write_csv",
-            _is_brdffit_csv,
-            ("stderr", "weight"),
+            name="csv",
+            title="brdffit measurement CSV",
+            extensions=(".csv",),
+            reader="csv:read_csv",
+            writer="csv:write_csv",
+            sniff=_is_brdffit_csv,
+            keeps=("stderr", "weight"),
         ),
         Format(
-            "lumos",
-            "Scatterworks / MERL in-plane instrument file",
-            (".csv", ".txt"),
-            "instruments:read_lumos",
-            None,
-            _is_lumos,
-        ),
-        Format("merl", "MERL BRDF database .binary", (".binary",), "instruments:read_merl_binary"),
-        Format("astm", "ASTM E1392 BRDF exchange file", (".astm",), "astm:read_astm", "astm:write_astm", _is_astm),
-        Format(
-            "alta",
-            "ALTA data file",
-            (".alta", ".dat", ".txt"),
-            "alta:read_alta",
-            "alta:write_alta",
-            _is_alta,
-            ("stderr",),
+            name="lumos",
+            title="Scatterworks / MERL in-plane instrument file",
+            extensions=(".csv", ".txt"),
+            reader="instruments:read_lumos",
+            sniff=_is_lumos,
         ),
         Format(
-            "zemax",
-            "Zemax tabular BSDF (BSDF data interchange)",
-            (".bsdf",),
-            "zemax:read_zemax",
-            "zemax:write_zemax",
-            _is_zemax,
+            name="merl",
+            title="MERL BRDF database .binary",
+            extensions=(".binary",),
+            reader="instruments:read_merl_binary",
         ),
-        Format("utia", "UTIA BRDF database .bin", (".bin",), "utia:read_utia", "utia:write_utia"),
         Format(
-            "rgl",
-            "RGL material database .bsdf (tensor file)",
-            (".bsdf",),
-            "rgl:read_rgl",
-            None,
-            _is_tensor_file,
+            name="astm",
+            title="ASTM E1392 BRDF exchange file",
+            extensions=(".astm",),
+            reader="astm:read_astm",
+            writer="astm:write_astm",
+            sniff=_is_astm,
+        ),
+        Format(
+            name="alta",
+            title="ALTA data file",
+            extensions=(".alta", ".dat", ".txt"),
+            reader="alta:read_alta",
+            writer="alta:write_alta",
+            sniff=_is_alta,
+            keeps=("stderr",),
+        ),
+        Format(
+            name="zemax",
+            title="Zemax tabular BSDF (BSDF data interchange)",
+            extensions=(".bsdf",),
+            reader="zemax:read_zemax",
+            writer="zemax:write_zemax",
+            sniff=_is_zemax,
+        ),
+        Format(
+            name="utia",
+            title="UTIA BRDF database .bin",
+            extensions=(".bin",),
+            reader="utia:read_utia",
+            writer="utia:write_utia",
+        ),
+        Format(
+            name="rgl",
+            title="RGL material database .bsdf (tensor file)",
+            extensions=(".bsdf",),
+            reader="rgl:read_rgl",
+            sniff=_is_tensor_file,
             table_writer="rgl_writer:write_rgl",
         ),
     )

@@ -37,7 +37,7 @@ from ._instrument import Instrument
 SHAPE_PARAMETERS = ("kd", "ks", "w_")  # not of interest by default: amplitudes and weights
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class Plan:
     """The next configurations, best first, and the standard errors they are expected to leave."""
 
@@ -172,16 +172,16 @@ def plan_measurements(
         stderr.append(np.sqrt(np.mean(np.diagonal(sigma[:, index][:, :, index], axis1=1, axis2=2), axis=0)))
     picks = np.array(picks)
     return Plan(
-        theta_i[picks],
-        phi_i[picks],
-        theta_o[picks],
-        phi_o[picks],
-        interest,
-        np.array(stderr),
-        len(theta_i),
-        instrument,
-        belief,
-        {
+        theta_i=theta_i[picks],
+        phi_i=phi_i[picks],
+        theta_o=theta_o[picks],
+        phi_o=phi_o[picks],
+        interest=interest,
+        stderr=np.array(stderr),
+        candidates=len(theta_i),
+        instrument=instrument,
+        belief=belief,
+        metadata={
             "criterion": "Ds-optimal (log det of the interest block of the covariance), greedy, averaged over "
             f"{draws} draws",
             "noise": {"relative": instrument.relative_noise, "absolute": instrument.absolute_noise},

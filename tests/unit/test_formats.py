@@ -371,3 +371,12 @@ def test_any_bytes_give_measurements_or_the_documented_error(tmp_path, data):
     else:
         assert np.all((m.theta_i >= 0) & (m.theta_i <= 90) & (m.theta_o >= 0) & (m.theta_o <= 90))
         assert np.all(np.isfinite(m.values))
+
+
+def test_a_format_is_built_by_name():
+    """``Format`` takes keywords only: a positional reader cannot land in ``writer``'s place."""
+    from brdffit.io import Format
+
+    assert Format(name="x", title="X", extensions=(".x",), reader="csv:read_csv").writable is False
+    with pytest.raises(TypeError):
+        Format("x", "X", (".x",), "csv:read_csv")
