@@ -18,7 +18,7 @@ ANGLE_COLUMNS = ("theta_i", "phi_i", "theta_o", "phi_o")
 __all__ = ["ANGLE_COLUMNS", "RGB_COLUMNS", "Measurements"]
 
 
-# set by Measurements._adopt: the float64 arrays passed are a reader's own, kept rather than copied
+# set by Measurements.from_owned_arrays: the float64 arrays passed are a reader's own, kept rather than copied
 _ADOPT: ContextVar[bool] = ContextVar("brdffit_measurements_adopt", default=False)
 
 
@@ -83,12 +83,39 @@ class Measurements:
         object.__setattr__(self, "metadata", dict(self.metadata))
 
     @classmethod
-    def _adopt(cls, *args, **kwargs) -> Measurements:
+    def from_owned_arrays(
+        cls,
+        *,
+        theta_i: np.ndarray,
+        phi_i: np.ndarray,
+        theta_o: np.ndarray,
+        phi_o: np.ndarray,
+        values: np.ndarray,
+        stderr: np.ndarray | None = None,
+        weight: np.ndarray | None = None,
+        metadata: Mapping[str, Any] | None = None,
+        source: str | None = None,
+        wavelengths: tuple[float, ...] | None = None,
+    ) -> Measurements:
         """The constructor, for a reader whose float64 arrays nothing else holds: they are kept as
-        read-only views rather than copied (a reader's peak memory is then its arrays once, not twice)."""
+        read-only views rather than copied (a reader's peak memory is then its arrays once, not twice).
+
+        Arrays of another dtype or type are copied as by the constructor; ``metadata=None`` is ``{}``.
+        """
         token = _ADOPT.set(True)
         try:
-            return cls(*args, **kwargs)
+            return cls(
+                theta_i=theta_i,
+                phi_i=phi_i,
+                theta_o=theta_o,
+                phi_o=phi_o,
+                values=values,
+                stderr=stderr,
+                weight=weight,
+                metadata={} if metadata is None else metadata,
+                source=source,
+                wavelengths=wavelengths,
+            )
         finally:
             _ADOPT.reset(token)
 
@@ -130,13 +157,13 @@ class Measurements:
         matrix = linear_srgb_matrix(self.wavelengths)
         stderr = None if self.stderr is None else np.sqrt(self.stderr**2 @ matrix**2)
         metadata = dict(self.metadata, converted_from=f"{self.kind}, to linear sRGB (CIE 1931 2°, D65)")
-        return Measurements._adopt(
-            *(np.asarray(getattr(self, name)) for name in ANGLE_COLUMNS),
-            self.values @ matrix,
-            stderr,
-            self.weight,
-            metadata,
-            self.source,
+        return Measurements.from_owned_arrays(
+            **{name: np.asarray(getattr(self, name)) for name in ANGLE_COLUMNS},
+            values=self.values @ matrix,
+            stderr=stderr,
+            weight=self.weight,
+            metadata=metadata,
+            source=self.source,
         )
 
     def directions(self):
@@ -210,15 +237,15 @@ class Measurements:
         mask = np.asarray(mask)
         pick = lambda a: None if a is None else a[mask]  # noqa: E731
         # the picked arrays are new (or views of these read-only ones): kept, not copied again
-        return Measurements._adopt(
-            self.theta_i[mask],
-            self.phi_i[mask],
-            self.theta_o[mask],
-            self.phi_o[mask],
-            self.values[mask],
-            pick(self.stderr),
-            pick(self.weight),
-            self.metadata,
-            self.source,
-            self.wavelengths,
+        return Measurements.from_owned_arrays(
+            theta_i=self.theta_i[mask],
+            phi_i=self.phi_i[mask],
+            theta_o=self.theta_o[mask],
+            phi_o=self.phi_o[mask],
+            values=self.values[mask],
+            stderr=pick(self.stderr),
+            weight=pick(self.weight),
+            metadata=self.metadata,
+            source=self.source,
+            wavelengths=self.wavelengths,
         )

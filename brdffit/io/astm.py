@@ -155,12 +155,12 @@ def read_astm(path) -> Measurements:
         metadata["colour"] = "linear sRGB from the file's CIE XYZ columns (IEC 61966-2-1)"
     elif len(channels) > 1 and _SPECTRAL.match(channels[0]):
         wavelengths = _wavelengths(channels)
-    return Measurements._adopt(
-        theta_i,
-        phi_i,
-        theta_o,
-        phi_o,
-        np.ascontiguousarray(values),
+    return Measurements.from_owned_arrays(
+        theta_i=theta_i,
+        phi_i=phi_i,
+        theta_o=theta_o,
+        phi_o=phi_o,
+        values=np.ascontiguousarray(values),
         metadata=metadata,
         source=str(path),
         wavelengths=wavelengths,

@@ -31,7 +31,7 @@ import re
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -95,7 +95,27 @@ def _check_header(path, line, columns):
     return seen
 
 
-def _header(path, lines: list[str]):
+class _Header(NamedTuple):
+    """The header row of a measurement CSV and the metadata above it."""
+
+    line: int  # 1-based line number of the header row
+    cells: list[str]  # the header's cells, stripped
+    columns: dict[str, int]  # known column name -> 1-based column number
+    metadata: dict[str, Any]  # the ``# key: value`` lines before the header
+
+
+class _Parsed(NamedTuple):
+    """A measurement CSV read into one float64 table, before it becomes ``Measurements``."""
+
+    header_line: int  # 1-based line number of the header row
+    header: list[str]
+    columns: dict[str, int]
+    metadata: dict[str, Any]
+    table: np.ndarray  # (rows, len(header)) float64, in file order
+    line_numbers: np.ndarray  # (rows,) the 1-based line of each row, for error messages
+
+
+def _header(path, lines: list[str]) -> _Header | None:
     """(line number, header cells, checked columns, metadata) of the first row that is not a comment or blank.
 
     ``#`` lines before it are metadata (``# key: value``) or comments; ``None`` when there is no such row.
@@ -111,7 +131,7 @@ def _header(path, lines: list[str]):
                 metadata[match.group(1)] = _parse_meta(match.group(2))
             continue
         header = [cell.strip() for cell in line.split(",")]
-        return number, header, _check_header(path, number, header), metadata
+        return _Header(line=number, cells=header, columns=_check_header(path, number, header), metadata=metadata)
     return None
 
 
@@ -179,8 +199,9 @@ def _checked(table: np.ndarray, header: list[str], columns: dict[str, int]) -> n
     return table
 
 
-def _read_fast(path: Path):
-    """(header line, header, columns, metadata, rows, line numbers) read with numpy's parser; ``None`` on anything odd.
+def _read_fast(path: Path) -> _Parsed | None:
+    """The file as ``_Parsed`` (header line, header, columns, metadata, rows, line numbers), read with numpy's parser;
+    ``None`` on anything odd.
 
     Only the lines up to the header are read as text; numpy then parses the
     rows from the file itself, so the file's text is never held whole.  A
@@ -213,11 +234,21 @@ def _read_fast(path: Path):
         return None
     table = _checked(table, header, columns)
     # no comment or blank line among the rows (else numpy fails or _checked refuses): row k is on line start + 1 + k
-    return None if table is None else (start, header, columns, metadata, table, start + 1 + np.arange(len(table)))
+    if table is None:
+        return None
+    return _Parsed(
+        header_line=start,
+        header=header,
+        columns=columns,
+        metadata=metadata,
+        table=table,
+        line_numbers=start + 1 + np.arange(len(table)),
+    )
 
 
-def _read_text(path: Path):
-    """(header line, header, columns, metadata, rows, line numbers) from the text, line by line; errors name places."""
+def _read_text(path: Path) -> _Parsed:
+    """The file as ``_Parsed`` (header line, header, columns, metadata, rows, line numbers), from the text line by line;
+    errors name places."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -230,18 +261,24 @@ def _read_text(path: Path):
     found = _header(path, lines)
     if found is None:
         raise MeasurementFileError(path, max(len(lines), 1), 0, "empty file: no header row")
-    start, header, columns, metadata = found
-    return (start, header, columns, metadata, *_read_lines(path, lines, start, header))
+    table, line_numbers = _read_lines(path, lines, found.line, found.cells)
+    return _Parsed(
+        header_line=found.line,
+        header=found.cells,
+        columns=found.columns,
+        metadata=found.metadata,
+        table=table,
+        line_numbers=line_numbers,
+    )
 
 
 def read_csv(path) -> Measurements:
     """Read and validate a measurement CSV file (see the module docstring)."""
     path = Path(path)
-    fast = _read_fast(path)
-    if fast is not None:
-        start, header, columns, metadata, table, lines = fast
-    else:  # something in the file is wrong or unusual: the line-by-line reader reads it, or says where
-        start, header, columns, metadata, table, lines = _read_text(path)
+    parsed = _read_fast(path)
+    if parsed is None:  # something in the file is wrong or unusual: the line-by-line reader reads it, or says where
+        parsed = _read_text(path)
+    columns, metadata, table, lines = parsed.columns, parsed.metadata, parsed.table, parsed.line_numbers
     table = np.ascontiguousarray(table.T)  # one contiguous row per column, kept by Measurements as it is
     column = lambda name: table[columns[name] - 1]  # noqa: E731
     if "wavelength" in columns:
@@ -252,16 +289,16 @@ def read_csv(path) -> Measurements:
         stderr = np.stack([column(f"stderr_{c}") for c in RGB_COLUMNS], axis=1) if "stderr_r" in columns else None
     else:
         stderr = column("stderr") if "stderr" in columns else None
-    return Measurements._adopt(
-        column("theta_i"),
-        column("phi_i"),
-        column("theta_o"),
-        column("phi_o"),
-        values,
-        stderr,
-        column("weight") if "weight" in columns else None,
-        metadata,
-        str(path),
+    return Measurements.from_owned_arrays(
+        theta_i=column("theta_i"),
+        phi_i=column("phi_i"),
+        theta_o=column("theta_o"),
+        phi_o=column("phi_o"),
+        values=values,
+        stderr=stderr,
+        weight=column("weight") if "weight" in columns else None,
+        metadata=metadata,
+        source=str(path),
     )
 
 
@@ -332,14 +369,18 @@ def _read_spectra(path: Path, column, columns: dict[str, int], metadata: dict, l
                 "a weight belongs to a geometry",
             )
     try:
-        return Measurements._adopt(
-            *np.ascontiguousarray(geometries[rank].T),
-            values,
-            stderr,
-            weight,
-            metadata,
-            str(path),
-            tuple(float(w) for w in wavelengths),
+        theta_i, phi_i, theta_o, phi_o = np.ascontiguousarray(geometries[rank].T)
+        return Measurements.from_owned_arrays(
+            theta_i=theta_i,
+            phi_i=phi_i,
+            theta_o=theta_o,
+            phi_o=phi_o,
+            values=values,
+            stderr=stderr,
+            weight=weight,
+            metadata=metadata,
+            source=str(path),
+            wavelengths=tuple(float(w) for w in wavelengths),
         )
     except ValueError as error:  # wavelengths that print alike
         raise MeasurementFileError(path, int(lines[0]), columns["wavelength"], str(error)) from None

@@ -323,7 +323,16 @@ def _measurements(slabs, stride, theta_max, source, scale=None):
         "units": "linear RGB BRDF in 1/sr (MERL colour scales applied); angles in degrees",
     }
     # the arrays are this function's own (or the read-only cache): Measurements keeps them without a copy
-    return Measurements._adopt(*angles, values, metadata=metadata, source=source)
+    theta_i, phi_i, theta_o, phi_o = angles
+    return Measurements.from_owned_arrays(
+        theta_i=theta_i,
+        phi_i=phi_i,
+        theta_o=theta_o,
+        phi_o=phi_o,
+        values=values,
+        metadata=metadata,
+        source=source,
+    )
 
 
 def to_measurements(table: MerlTable, stride=DEFAULT_STRIDE, theta_max: float | None = None):

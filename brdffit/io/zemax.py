@@ -209,12 +209,12 @@ def read_zemax(path) -> Measurements:
 
         values = xyz_to_linear_srgb(values)
         metadata["colour"] = "linear sRGB from the file's CIE XYZ data sets (IEC 61966-2-1)"
-    return Measurements._adopt(
-        inc.ravel()[above],
-        np.mod(rot.ravel()[above], 360.0),
-        theta_o,
-        phi_o,
-        np.ascontiguousarray(values[:, 0] if len(sets) == 1 else values),
+    return Measurements.from_owned_arrays(
+        theta_i=inc.ravel()[above],
+        phi_i=np.mod(rot.ravel()[above], 360.0),
+        theta_o=theta_o,
+        phi_o=phi_o,
+        values=np.ascontiguousarray(values[:, 0] if len(sets) == 1 else values),
         metadata=metadata,
         source=str(path),
     )

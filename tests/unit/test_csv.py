@@ -178,3 +178,38 @@ def test_rows_the_fast_path_refuses_get_the_line_readers_error(tmp_path, row):
     assert _read_fast(path) is None
     with pytest.raises(MeasurementFileError, match=r"bad\.csv:3:\d"):
         brdffit.read_csv(path)
+
+
+def test_from_owned_arrays_keeps_a_readers_float64_arrays_and_copies_the_rest():
+    """A reader's float64 ndarrays become read-only views, not copies; anything else is copied as by the constructor."""
+    theta = np.array([10.0, 20.0])
+    values = np.array([1.0, 2.0], dtype=np.float32)
+    m = Measurements.from_owned_arrays(
+        theta_i=theta, phi_i=[0.0, 0.0], theta_o=theta.copy(), phi_o=np.array([180.0, 180.0]), values=values
+    )
+    assert np.shares_memory(m.theta_i, theta) and not m.theta_i.flags.writeable
+    assert m.values.dtype == np.float64 and not np.shares_memory(m.values, values)
+    assert m.metadata == {} and m.stderr is None and m.weight is None
+    # outside it, the constructor copies again
+    assert not np.shares_memory(Measurements(theta, theta, theta, theta, theta).theta_i, theta)
+    with pytest.raises(TypeError):
+        Measurements.from_owned_arrays(theta, theta, theta, theta, theta)  # keyword-only
+
+
+def test_both_readers_name_the_same_fields(tmp_path):
+    """The fast and the line-by-line reader return the same named fields (and still unpack as a 6-tuple)."""
+    from brdffit.io.csv import _read_fast, _read_text
+
+    path = tmp_path / "mono.csv"
+    path.write_text("# model: x\ntheta_i,phi_i,theta_o,phi_o,value\n30,0,30,180,1.5\n40,0,40,180,2.5\n")
+    fast, text = _read_fast(path), _read_text(path)
+    assert fast._fields == text._fields
+    assert (fast.header_line, fast.header, fast.columns, fast.metadata) == (
+        2,
+        text.header,
+        text.columns,
+        {"model": "x"},
+    )
+    assert np.array_equal(fast.table, text.table) and np.array_equal(fast.line_numbers, [3, 4])
+    start, header, columns, metadata, table, numbers = fast
+    assert start == 2 and np.array_equal(numbers, text.line_numbers)
