@@ -242,12 +242,30 @@ class StackImages:
                 first = begin // spec.tile_height * spec.tile_height
                 last = min(-(-end // spec.tile_height) * spec.tile_height, spec.height)
                 pixels = source.read_tiles(
-                    0, 0, spec.x, spec.x + spec.width, spec.y + first, spec.y + last, spec.z, spec.z + 1,
-                    0, self.channels, oiio.FLOAT,
-                )  # fmt: skip
+                    subimage=0,
+                    miplevel=0,
+                    xbegin=spec.x,
+                    xend=spec.x + spec.width,
+                    ybegin=spec.y + first,
+                    yend=spec.y + last,
+                    zbegin=spec.z,
+                    zend=spec.z + 1,
+                    chbegin=0,
+                    chend=self.channels,
+                    format=oiio.FLOAT,
+                )
                 pixels = None if pixels is None else np.asarray(pixels)[begin - first : end - first]
             else:
-                pixels = source.read_scanlines(0, 0, spec.y + begin, spec.y + end, spec.z, 0, self.channels, oiio.FLOAT)
+                pixels = source.read_scanlines(
+                    subimage=0,
+                    miplevel=0,
+                    ybegin=spec.y + begin,
+                    yend=spec.y + end,
+                    z=spec.z,
+                    chbegin=0,
+                    chend=self.channels,
+                    format=oiio.FLOAT,
+                )
             if pixels is None:
                 message = source.geterror().strip() or oiio.geterror().strip() or "the file ends early"
                 raise ValueError(f"{file}: cannot read the pixels of rows {begin}–{end - 1}: {message}")
