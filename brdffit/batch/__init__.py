@@ -10,7 +10,9 @@ the same residuals as ``brdffit.fit``, but over a padded batch:
    many steps as its slowest one, so problems are solved in chunks of
    ``chunk_size`` (``lax.map`` over vmapped chunks), with at most
    ``max_steps`` steps each.
-3. **Stragglers**: problems that did not converge are solved again, from
+3. **Stragglers**: a problem stopped at its step limit that passes
+   ``brdffit.fit``'s EDM test (``_convergence.py``) has converged; other
+   problems that did not converge are solved again, from
    their second-best start and with ``retry_steps`` steps, and problems whose
    coordinate ran off to a bound (kd → 0 for a metal) are re-solved with
    that parameter held at the bound, as ``brdffit.fit`` does.  Their
@@ -30,7 +32,8 @@ every process first; each chunk is then sharded over the global mesh with a
 ``jax.sharding.NamedSharding`` (see the documentation page on batches).
 
 Modules: ``_problems.py`` (padded problems), ``_starts.py`` (grid starts),
-``_solve.py`` (chunks, blocks, straggler passes), ``_sharding.py`` (devices),
+``_solve.py`` (chunks, blocks, straggler passes), ``_convergence.py`` (the EDM test at the
+step limit), ``_sharding.py`` (devices),
 ``_fit.py`` (``fit_batch``, statuses and standard errors), ``_result.py``
 (``BatchResult``, ``BatchStatus``), ``_blocks.py`` (``fit_in_blocks``: a batch
 in blocks saved as they finish, resumable).

@@ -32,7 +32,9 @@ from ._result import AT_BOUND, BatchResult
 
 MANIFEST = "manifest.json"
 FIELDS = ("values", "stderr", "status", "steps", "chi2", "dof", "starts")
-COUNTS = ("retried",)  # a block's statistics that add up over the blocks
+COUNTS = ("retried", "converged_by_edm")  # a block's statistics that add up over the blocks
+# counts a block saved by an earlier brdffit may lack (fit_batch counts converged_by_edm since 2026-12-22): none
+LATER_COUNTS = ("converged_by_edm",)
 DEFAULT_BLOCK_PROBLEMS = 65_536
 
 
@@ -87,7 +89,10 @@ class BlockCheckpoint:
             return None
         try:
             with np.load(path) as saved:
-                return {name: saved[name] for name in FIELDS + COUNTS}
+                arrays = {
+                    name: saved[name] for name in FIELDS + COUNTS if name in saved.files or name not in LATER_COUNTS
+                }
+                return {**dict.fromkeys(LATER_COUNTS, np.asarray(0)), **arrays}
         except (OSError, ValueError, KeyError) as error:
             raise ValueError(f"{path}: a damaged block file ({error}); remove it to fit the block again") from None
 

@@ -17,6 +17,7 @@ from ..fitting._checks import bounds_for, check_names
 from ..fitting._layout import Layout
 from ..models import Model, get
 from ..params import transform_for
+from ._convergence import accept_by_edm, stopped_at_step_limit
 from ._problems import Problems, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, BatchResult
 from ._sharding import over_devices
@@ -64,7 +65,10 @@ def fit_batch(
     the Beckmann-equivalent ``roughness`` range (widen it for mirror-like
     materials, e.g. (0.002, 1) for MERL's acrylics).  ``max_steps`` caps
     the first pass; non-converged problems get ``retry_steps`` more from
-    their second-best start.  ``progress=True`` shows a progress bar.
+    their second-best start.  A problem stopped at its step limit that
+    passes MINUIT's EDM test is converged, as in ``brdffit.fit``
+    (``statistics["converged_by_edm"]`` counts them; they need no retry).
+    ``progress=True`` shows a progress bar.
     ``compile_for`` chooses XLA's options for the solver's programs:
     ``"compile"`` (quicker to compile, may run more slowly), ``"run"``
     (XLA's defaults) or ``"auto"``: ``"compile"`` for a batch of at most
@@ -150,6 +154,9 @@ def fit_batch(
         held_mask=held_mask,
         gram=gram,
     )
+    # a problem stopped at its step limit at its minimum (MINUIT's EDM test, as brdffit.fit) needs no retry
+    by_edm = partial(accept_by_edm, layout, problems, values, cost, status, sides=sides)
+    converged_by_edm = by_edm(stopped=np.flatnonzero(stopped_at_step_limit(result)), accepted_as=CONVERGED)
     hold(sides)
     retry = np.flatnonzero((status == NOT_CONVERGED) & has_data)
     retried = len(retry)
@@ -163,6 +170,7 @@ def fit_batch(
         values[pick] = _values_in_model_order(layout, u_retry[better])
         sides[pick] = near_bounds(layout, u_retry[better])
         status[pick] = np.where(result_retry[better] == 0, RETRIED, NOT_CONVERGED)
+        converged_by_edm += by_edm(stopped=pick[stopped_at_step_limit(result_retry[better])], accepted_as=RETRIED)
         steps[retry] += steps_retry
         hold(sides)
     status = np.where(has_data, status, NO_DATA)
@@ -178,6 +186,7 @@ def fit_batch(
         "max_steps": int(max_steps),
         "retry_steps": int(retry_steps),
         "retried": retried,
+        "converged_by_edm": converged_by_edm,
         "held_at_bound": int(np.sum(status == AT_BOUND)),
         "steps_median": float(np.median(steps)),
         "steps_max": int(np.max(steps)),

@@ -36,9 +36,9 @@ class BatchStatus(enum.IntEnum):
 
 
 _MESSAGES = {
-    BatchStatus.CONVERGED: "converged",
+    BatchStatus.CONVERGED: "converged (by LM's tolerance, or at the step limit by MINUIT's EDM test)",
     BatchStatus.CONVERGED_ON_RETRY: "converged when solved again from the second-best start",
-    BatchStatus.NOT_CONVERGED: "did not converge within the step budget (max_steps, then retry_steps)",
+    BatchStatus.NOT_CONVERGED: "not converged within max_steps, then retry_steps (nor at its minimum by the EDM test)",
     BatchStatus.AT_BOUND: "converged with a parameter held at its bound (no standard error for it)",
     BatchStatus.NO_DATA: "no usable samples (every weight zero or masked)",
 }

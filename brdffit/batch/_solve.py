@@ -183,6 +183,24 @@ def _normal_matrices(layout: Layout, q, args):
     return jax.vmap(one)(q, args)
 
 
+@lru_cache(maxsize=64)
+def normal_equations_function(layout: Layout):
+    return partial(_normal_equations, layout)
+
+
+@partial(jax.jit, static_argnums=0)
+def _normal_equations(layout: Layout, q, args):
+    """(JᵀJ, Jᵀr) of the residuals in natural coordinates q, vmapped over problems: what the EDM test needs."""
+    natural = replace(layout, natural=True)
+    residuals = residual_function(natural)
+
+    def one(q_one, problem):
+        jac = jax.jacfwd(residuals)(q_one, problem)
+        return jac.T @ jac, jac.T @ residuals(q_one, problem)
+
+    return jax.vmap(one)(q, args)
+
+
 def no_holds(layout: Layout, count: int) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros((count, len(layout.free)), bool), np.zeros((count, len(layout.free)))
 

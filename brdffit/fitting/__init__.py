@@ -8,12 +8,21 @@ The stage between a model and a posterior.  Modules:
 * ``_solver.py``: the batched solve and the generic ``least_squares``; ``_lm.py``: optimistix's
   Levenberg–Marquardt as brdffit configures it (imported when a solve is first traced);
 * ``_checks.py``: checks of a fit's inputs;
+* ``_convergence.py``: MINUIT's EDM test of a fit stopped at its step limit (``fit`` and ``fit_batch``);
 * ``_single.py``: one model fitted (``fit_model``); ``_fit.py``: ``fit``, one model or several;
 * ``_result.py``: ``FitResult`` and its report;
 * ``_comparison.py``: ``compare`` and ``Comparison``.
 """
 
 from ._comparison import Comparison, compare
+from ._convergence import (
+    EDM_TOLERANCE,
+    STEP_LIMITS,
+    edm_from_jacobian,
+    edm_from_normal_equations,
+    step_limit_indices,
+    within_edm_tolerance,
+)
 from ._fit import fit
 from ._layout import Layout
 from ._residuals import LOSS_HELP, LOSSES
@@ -32,6 +41,12 @@ def __getattr__(name: str):
 __all__ = [
     "Comparison",
     "compare",
+    "EDM_TOLERANCE",
+    "STEP_LIMITS",
+    "edm_from_jacobian",
+    "edm_from_normal_equations",
+    "step_limit_indices",
+    "within_edm_tolerance",
     "Layout",
     "LOSS_HELP",
     "LOSSES",

@@ -27,6 +27,7 @@ from ..data import Measurements
 from ..models import Model, get
 from ..params import transform_for
 from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
+from ._convergence import EDM_TOLERANCE, edm_from_jacobian, stopped_at_step_limit, within_edm_tolerance
 from ._layout import Layout, jacobian_and_prediction, natural_vector, params_at, residual_function
 from ._residuals import LOSSES, default_loss, metrics, padded_args, prepare, residual_vector, sample_mask
 from ._result import FitError, FitResult, finite_or_none
@@ -40,11 +41,6 @@ from ._solver import (
     status_name,
 )
 from ._starts import SCREEN_STEPS, starting_points
-
-# LM's stops at its step limit, which the EDM test (``_summarise``) may still call converged
-STEP_LIMITS = ("max_steps_reached", "nonlinear_max_steps_reached")
-# MINUIT's default: EDM < 0.002 × tolerance 0.1 × up 1 (a χ²), i.e. 0.02 σ from the minimum
-EDM_TOLERANCE = 2e-4
 
 
 @partial(jit, static_argnums=(0, 1, 2, 3, 4))
@@ -296,18 +292,15 @@ def _summarise(
     converged, status = result_index == 0, status_name(result_index)
     message = status_message(result_index) or "converged"
     edm = None
-    if not converged and status_name(result_index) in STEP_LIMITS and names_q:
-        # LM stopped at its step limit: it may be creeping along a flat valley at its minimum (a
-        # misspecified mixture does). MINUIT's test (James & Roos 1975) decides: the estimated
-        # distance to the minimum, EDM = rᵀJ (JᵀJ)⁻¹ Jᵀr, the χ² a Gauss–Newton step would still gain
-        # (in units of the scale of the covariance).
+    if not converged and stopped_at_step_limit(status) and names_q:
+        # LM stopped at its step limit, perhaps creeping along a flat valley at its minimum: MINUIT's
+        # EDM test decides (``_convergence.py``, the rule fit_batch applies too)
         y, factor, offset, slope = args[2:]
         r = np.asarray(
             residual_vector(jnp.asarray(prediction).reshape(y.shape), y, factor, offset, slope, layout.logarithmic)
         )
-        gauss_newton = np.linalg.lstsq(jac, r, rcond=None)[0]
-        edm = float(np.sum((jac @ gauss_newton) ** 2)) / (cost / dof if covariance_scaled else 1.0)
-        if edm < EDM_TOLERANCE:
+        edm = edm_from_jacobian(jac, r, cost / dof if covariance_scaled else 1.0)
+        if within_edm_tolerance(edm):
             converged, status = True, "converged_by_edm"
             message = (
                 f"converged: the step limit was reached {edm:.1e} in χ² from the minimum "
