@@ -26,6 +26,7 @@ from .._xla import call_stored, jit
 from ..data import Measurements
 from ..models import Model, get
 from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
+from ._convergence import EDM_TOLERANCE, edm_from_jacobian, stopped_at_step_limit, within_edm_tolerance
 from ._layout import (
     ParameterLayout,
     fixed_values,
@@ -48,11 +49,6 @@ from ._solver import (
     status_name,
 )
 from ._starts import SCREEN_STEPS, starting_points
-
-# LM's stops at its step limit, which the EDM test (``_summarise``) may still call converged
-STEP_LIMITS = ("max_steps_reached", "nonlinear_max_steps_reached")
-# MINUIT's default: EDM < 0.002 × tolerance 0.1 × up 1 (a χ²), i.e. 0.02 σ from the minimum
-EDM_TOLERANCE = 2e-4
 
 
 @partial(jit, static_argnums=(0, 1, 2, 3, 4))
@@ -363,18 +359,14 @@ def _verdict(layout: ParameterLayout, covariance: _Covariance, args, optimum: _O
     converged, status = optimum.result_index == 0, status_name(optimum.result_index)
     message = status_message(optimum.result_index) or "converged"
     edm = None
-    if not converged and status in STEP_LIMITS and covariance.names:
-        # LM stopped at its step limit: it may be creeping along a flat valley at its minimum (a
-        # misspecified mixture does). MINUIT's test (James & Roos 1975) decides: the estimated
-        # distance to the minimum, EDM = rᵀJ (JᵀJ)⁻¹ Jᵀr, the χ² a Gauss–Newton step would still gain
-        # (in units of the scale of the covariance).
-        jac = covariance.jacobian
+    if not converged and stopped_at_step_limit(status) and covariance.names:
+        # LM stopped at its step limit, perhaps creeping along a flat valley at its minimum: MINUIT's
+        # EDM test decides (``_convergence.py``, the rule fit_batch applies too)
         y, factor, offset, slope = args[2:]
         prediction = jnp.asarray(covariance.prediction).reshape(y.shape)
         r = np.asarray(residual_vector(prediction, y, factor, offset, slope, layout.logarithmic))
-        gauss_newton = np.linalg.lstsq(jac, r, rcond=None)[0]
-        edm = float(np.sum((jac @ gauss_newton) ** 2)) / scale
-        if edm < EDM_TOLERANCE:
+        edm = edm_from_jacobian(covariance.jacobian, r, scale)
+        if within_edm_tolerance(edm):
             converged, status = True, "converged_by_edm"
             message = (
                 f"converged: the step limit was reached {edm:.1e} in χ² from the minimum "
