@@ -211,10 +211,12 @@ def remember(name: str, value: str) -> None:
 
 def _write_atomically(path: Path, data: bytes) -> None:
     """``data`` into ``path`` through a staging file renamed into place: a reader never sees half a file."""
+    # imported here: tempfile and shutil are not otherwise loaded by ``brdffit --help``
+    from ._atomic import atomic_write
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    staging = path.with_name(f".{path.name}.{os.getpid()}")
-    staging.write_bytes(data)
-    staging.replace(path)
+    with atomic_write(path, "wb") as stream:
+        stream.write(data)
 
 
 def _fact_file(name: str) -> str:

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import jax
 
+from ._atomic import atomic_folder
 from .fitting import compare
 from .io import write_csv
-from .io._atomic import atomic_folder
 from .models import names
 from .report import plot_fit_slices, write_json
 from .report.posterior_report import write_posterior_report

@@ -27,6 +27,7 @@ __all__ = [
     "spherical_angles",
     "dot",
     "safe_norm",
+    "clamp_cosine",
     "normalize",
     "half_vector",
     "reflect",
@@ -65,6 +66,11 @@ def safe_norm(vector, axis=-1):
     squared = jnp.sum(vector * vector, axis=axis)
     positive = squared > 0
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, squared, 1.0)), 0.0)
+
+
+def clamp_cosine(cosine, tiny=1e-12):
+    """A cosine clamped into [tiny, 1], for use in denominators (cos θi, cos θo of a BRDF)."""
+    return jnp.clip(cosine, tiny, 1.0)
 
 
 def normalize(vector):

@@ -17,8 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import brdffit
+from brdffit._atomic import atomic_folder
 from brdffit.batch import DEFAULT_BLOCK_PROBLEMS  # as many texels at a time as fit-images reads
-from brdffit.io._atomic import atomic_folder
 from brdffit.svbrdf import Emitter, Stack, stack_geometry, write_exr
 
 

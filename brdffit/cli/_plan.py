@@ -75,8 +75,9 @@ def run(args) -> int:
         belief_from_prior,
         load_instrument,
         plan_measurements,
+        plot_plan,
+        write_plan_csv,
     )
-    from ..planning._outputs import plot_plan, write_plan_csv
 
     for path in (args.out, args.plot, args.json):
         check_output(path, args.force, [args.source] if args.source else [])

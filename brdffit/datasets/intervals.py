@@ -115,7 +115,7 @@ def read_rows(path) -> list[dict]:
 
 def write_rows(path, rows: Iterable[dict], header: str = "") -> Path:
     """The CSV (``COLUMNS``, six significant digits), written atomically; ``header``: ``#`` lines above it."""
-    from ..io._atomic import atomic_write
+    from .._atomic import atomic_write
 
     text = io.StringIO()
     for line in header.splitlines():
@@ -202,7 +202,7 @@ def plot_forest(rows: Sequence[dict], path, parameters: Mapping[str, str] | None
     import matplotlib.pyplot as plt
     from matplotlib.ticker import NullFormatter
 
-    from ..io._atomic import atomic_write
+    from .._atomic import atomic_write
 
     parameters = dict(parameters or {m: p[0] for m, p in MODELS.items()})
     models = [m for m in parameters if any(r["model"] == m for r in rows)]
@@ -259,7 +259,7 @@ def write_page(rows: Sequence[dict], path, *, design: str, command: str, total: 
     Generated from ``rows`` (the CSV), so its figures are the table's.  ``total``
     is the number of materials asked for, when the table is not yet complete.
     """
-    from ..io._atomic import atomic_write
+    from .._atomic import atomic_write
 
     materials = list(dict.fromkeys(r["material"] for r in rows))
     pairs = {(r["material"], r["model"]): r for r in rows}

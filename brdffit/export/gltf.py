@@ -37,12 +37,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import __version__
+from .._atomic import atomic_write
+from .._json import json_ready
 from ..conventions import alphas_to_gltf_anisotropy, equivalent_beckmann_sigma
-from ..geometry import half_vector
-from ..io._atomic import atomic_write
+from ..geometry import clamp_cosine, half_vector
 from ..models import ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
-from ..models._safe import clamp_cosine
-from ..report.json import _clean
 from . import EXTENSIONS
 from . import refit as rf
 from .common import ExportResult, FittedMaterial, conversion
@@ -91,7 +90,7 @@ class GltfModel(rf.Target):
         return tuple(out)
 
     def brdf(self, values, wi, wo):
-        c = rf._stack(values, self.channel_names("base_color"))
+        c = rf.stack_channels(values, self.channel_names("base_color"))
         metallic = values["metallic"]
         alpha = values["roughness"] ** 2
         if self.anisotropic:
@@ -119,7 +118,7 @@ class GltfModel(rf.Target):
         s5 = rf.schlick_weight(wi, wo)[..., None]
         fresnel_metal = c + (1.0 - c) * s5
         if self.specular:
-            f0 = jnp.minimum(DIELECTRIC_F0 * rf._stack(values, self.channel_names("specular_color")), 1.0)
+            f0 = jnp.minimum(DIELECTRIC_F0 * rf.stack_channels(values, self.channel_names("specular_color")), 1.0)
             fresnel_dielectric = values["specular"] * (f0 + (1.0 - f0) * s5)
         else:
             fresnel_dielectric = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * s5
@@ -390,7 +389,7 @@ def material_json(
     if extensions:
         material["extensions"] = extensions
     if metadata is not None:
-        material["extras"] = {"brdffit": _clean(metadata)}
+        material["extras"] = {"brdffit": json_ready(metadata)}
     return material, sorted(extensions)
 
 
@@ -413,6 +412,6 @@ def write(result: ExportResult, path, overwrite: bool = False, protect=()) -> Pa
     if path.suffix.lower() != ".gltf":
         raise ValueError(f"{path}: a glTF export is a .gltf file")
     with atomic_write(path, overwrite=overwrite, protect=protect) as stream:
-        json.dump(_clean(document(result)), stream, indent=2, ensure_ascii=False, allow_nan=False)
+        json.dump(json_ready(document(result)), stream, indent=2, ensure_ascii=False, allow_nan=False)
         stream.write("\n")
     return path

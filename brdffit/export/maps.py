@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .._json import json_ready
 from ..conventions import equivalent_beckmann_sigma
 from ..models import Model, get
-from ..report.json import _clean
 from . import refit as rf
 from .gltf import DIELECTRIC_F0, MIN_ROUGHNESS, GltfModel, material_json
 from .lobes import ANISOTROPIC
@@ -294,7 +294,7 @@ def export_maps(maps: ParameterMaps, out, overwrite: bool = False, name: str | N
         _write_image(staging / f"{prefix}refit_error.exr", result["error"][..., None], False, ("Y",))
         document = _texture_document(target, name or maps.folder.name or "material", metadata, prefix)
         (staging / gltf_name).write_text(
-            json.dumps(_clean(document), indent=2, ensure_ascii=False, allow_nan=False) + "\n", encoding="utf-8"
+            json.dumps(json_ready(document), indent=2, ensure_ascii=False, allow_nan=False) + "\n", encoding="utf-8"
         )
         if as_file:
             for t in targets:

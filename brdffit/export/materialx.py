@@ -27,8 +27,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..io._atomic import atomic_write
-from ..report.json import _clean
+from .._atomic import atomic_write
+from .._json import json_ready
 from . import refit as rf
 from .common import ExportResult, FittedMaterial, conversion
 from .lobes import ANISOTROPIC, fit_lobe_sum, lobe_conversions, map_lobes
@@ -123,7 +123,7 @@ def to_mtlx(result: ExportResult, name: str | None = None) -> str:
         f"({'exact' if result.exact else 'refitted'}; expected error {100 * result.metrics['rel_rms']:.3g} % "
         f"cosine-weighted L2, max {100 * result.metrics['max_rel_lobe']:.3g} % over the lobe)"
     )
-    comment = json.dumps(_clean(metadata), indent=2, ensure_ascii=False, allow_nan=False).replace("--", "- -")
+    comment = json.dumps(json_ready(metadata), indent=2, ensure_ascii=False, allow_nan=False).replace("--", "- -")
     lines = [
         '<?xml version="1.0"?>',
         f'<materialx version="{VERSION}" colorspace="lin_rec709" doc={quoteattr(summary)}>',

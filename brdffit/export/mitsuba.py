@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from ..io._atomic import atomic_write
-from ..report.json import _clean
+from .._atomic import atomic_write
+from .._json import json_ready
 from . import DISTRIBUTIONS
 from . import refit as rf
 from .common import ExportResult, FittedMaterial, conversion
@@ -200,7 +200,7 @@ def _xml_bsdf(bsdf: dict, indent: str, root: bool = False, identifier: str | Non
 
 
 def _comment(metadata: dict) -> str:
-    text = json.dumps(_clean(metadata), indent=2, ensure_ascii=False, allow_nan=False)
+    text = json.dumps(json_ready(metadata), indent=2, ensure_ascii=False, allow_nan=False)
     return "<!-- brdffit export metadata (JSON):\n" + text.replace("--", "- -") + "\n-->"
 
 
@@ -226,7 +226,7 @@ def write(result: ExportResult, path, overwrite: bool = False, protect=()) -> Pa
         if suffix == ".xml":
             stream.write(to_xml(result))
         else:
-            json.dump(_clean(to_json(result)), stream, indent=2, ensure_ascii=False, allow_nan=False)
+            json.dump(json_ready(to_json(result)), stream, indent=2, ensure_ascii=False, allow_nan=False)
             stream.write("\n")
     return path
 

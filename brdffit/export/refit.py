@@ -25,9 +25,8 @@ import numpy as np
 
 from .._numerics import float64
 from ..fitting._solver import solve_batch, status_name
-from ..geometry import half_vector
+from ..geometry import clamp_cosine, half_vector
 from ..models import Model, beckmann_aniso_lambda, beckmann_aniso_ndf, ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
-from ..models._safe import clamp_cosine
 from ..params import to_bounded, to_unbounded
 
 THETA_MAX = 85.0  # no outgoing direction beyond this (measurements stop there too)
@@ -136,7 +135,8 @@ class Target:
         )
 
 
-def _stack(values, names):
+def stack_channels(values, names):
+    """``values[name]`` for each of ``names`` (one per channel), stacked on a last axis."""
     return jnp.stack([jnp.asarray(values[n]) for n in names], axis=-1)
 
 
@@ -172,18 +172,18 @@ class LobeSum(Target):
         return tuple(out)
 
     def brdf(self, values, wi, wo):
-        total = _stack(values, self.channel_names("kd")) / jnp.pi
+        total = stack_channels(values, self.channel_names("kd")) / jnp.pi
         for k, lobe in enumerate(self.lobes):
             shape = self.shape_names(k)
             ax = values[shape[0]]
             ay = values[shape[-1]]
             s = lobe_value(lobe, wi, wo, ax, ay)[..., None]
             if lobe.fresnel:
-                a0 = _stack(values, self.channel_names(f"a0_{k}"))
-                a90 = _stack(values, self.channel_names(f"a90_{k}"))
+                a0 = stack_channels(values, self.channel_names(f"a0_{k}"))
+                a90 = stack_channels(values, self.channel_names(f"a90_{k}"))
                 amplitude = a0 + (a90 - a0) * schlick_weight(wi, wo)[..., None]
             else:
-                amplitude = _stack(values, self.channel_names(f"a_{k}"))
+                amplitude = stack_channels(values, self.channel_names(f"a_{k}"))
             total = total + amplitude * s
         return total
 

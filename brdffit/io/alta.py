@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..data import Measurements
-from ._atomic import atomic_write
 from ._text import degrees_from_vectors, fixed, number, read_lines
 from .csv import MeasurementFileError
 

@@ -39,9 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from .._channels import checked_wavelengths
 from ..data import RGB_COLUMNS, Measurements
-from ._atomic import atomic_write
 from ._text import check_zenith, fixed, number, read_lines
 from .csv import MeasurementFileError
 

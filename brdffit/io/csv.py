@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..data import ANGLE_COLUMNS, RGB_COLUMNS, Measurements
-from ._atomic import atomic_write
 
 _META = re.compile(r"^#\s*([A-Za-z_][\w.\-]*)\s*:\s?(.*)$")
 _KNOWN = (

@@ -182,7 +182,7 @@ def read_merl(path) -> MerlTable:
 
 def write_merl(table: MerlTable | np.ndarray, path, *, overwrite: bool = False) -> Path:
     """Write a table (MerlTable or (90, 90, 180, 3) array, 1/sr; NaN = missing → −1) atomically."""
-    from ._atomic import atomic_write
+    from .._atomic import atomic_write
 
     rgb = table.rgb if isinstance(table, MerlTable) else np.asarray(table, float)
     if rgb.shape != DIMS + (3,):

@@ -113,7 +113,7 @@ def write_tensor_file(path, fields, *, overwrite: bool = False, protect=()) -> P
 
     ``protect`` lists input files that must never be the target.
     """
-    from ._atomic import atomic_write
+    from .._atomic import atomic_write
 
     arrays = {
         name: np.frombuffer(value.encode("utf-8"), np.uint8) if isinstance(value, str) else np.ascontiguousarray(value)
@@ -150,7 +150,7 @@ def _interval(values: np.ndarray, p: np.ndarray):
     return i, t
 
 
-class _Warp:
+class Marginal2D:
     """Mitsuba's ``Marginal2D<Float, Dim, Continuous=true>`` (``include/mitsuba/core/distr_2d.h``), vectorised.
 
     ``data`` has the parameters' axes first, then (H, W), W the fast (x) axis.
@@ -277,7 +277,8 @@ def _elevation(w):
     return 2.0 * np.arcsin(np.clip(0.5 * np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2 + (w[:, 2] - 1.0) ** 2), 0.0, 1.0))
 
 
-def _unit(theta, phi):
+def unit_vectors(theta, phi):
+    """Unit vectors (sin θ cos φ, sin θ sin φ, cos θ) for zenith θ and azimuth φ in radians (numpy), on a last axis."""
     return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
 
 
@@ -309,10 +310,10 @@ class RglTable:
         channels = np.asarray(f["wavelengths"], np.float64) if "spectra" in f else np.arange(3.0)
         try:
             warps = {
-                "ndf": _Warp(f["ndf"], normalize=False, sampling=False),
-                "sigma": _Warp(f["sigma"], normalize=False, sampling=False),
-                "vndf": _Warp(f["vndf"], params),
-                "table": _Warp(table, params, normalize=False, sampling=False),
+                "ndf": Marginal2D(f["ndf"], normalize=False, sampling=False),
+                "sigma": Marginal2D(f["sigma"], normalize=False, sampling=False),
+                "vndf": Marginal2D(f["vndf"], params),
+                "table": Marginal2D(table, params, normalize=False, sampling=False),
             }
         except ValueError as error:
             raise MeasurementFileError(self.source or "RGL file", 0, 0, str(error)) from None
@@ -400,8 +401,8 @@ class RglTable:
         for a, phi in enumerate(phi_i):
             for b, theta in enumerate(theta_i):
                 u_m = warps["vndf"].sample(s, (np.full(len(s), phi), np.full(len(s), theta)))
-                m = _unit(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if self.isotropic else 0.0))
-                wi = np.broadcast_to(_unit(np.array(theta), np.array(phi)), m.shape)
+                m = unit_vectors(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if self.isotropic else 0.0))
+                wi = np.broadcast_to(unit_vectors(np.array(theta), np.array(phi)), m.shape)
                 wo = 2.0 * np.sum(m * wi, axis=1, keepdims=True) * m - wi
                 keep = wo[:, 2] > 1e-6
                 reflectance = table[a, b].reshape(table.shape[2], -1).T[keep]

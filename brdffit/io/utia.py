@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..data import Measurements
-from ._atomic import atomic_write
 from .csv import MeasurementFileError
 
 SHAPE = (3, 6, 48, 6, 48)

@@ -22,8 +22,3 @@ def safe_sqrt(x):
     """sqrt(max(0, x)) with a finite gradient at and below zero."""
     positive = x > 0
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1.0)), 0.0)
-
-
-def clamp_cosine(cosine, tiny=1e-12):
-    """A cosine clamped into [tiny, 1], for use in denominators."""
-    return jnp.clip(cosine, tiny, 1.0)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..geometry import half_vector
-from ._safe import clamp_cosine, safe_sqrt
+from ..geometry import clamp_cosine, half_vector
+from ._safe import safe_sqrt
 
 _INVERSE_SQRT_PI = 0.5641895835477563
 # Λ(8) ≈ 1.6e-31: zero next to 1 in float64, and the end of Cephes' P/Q range

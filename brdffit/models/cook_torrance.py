@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ..geometry import dot, half_vector
-from ._safe import clamp_cosine
+from ..geometry import clamp_cosine, dot, half_vector
 from .beckmann import beckmann_ndf
 
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ..geometry import half_vector
-from ._safe import clamp_cosine
+from ..geometry import clamp_cosine, half_vector
 from .beckmann import smith_g2
 
 

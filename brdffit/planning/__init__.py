@@ -10,6 +10,7 @@ Modules:
 
 from ._belief import Belief, belief_from_fit, belief_from_posterior, belief_from_prior
 from ._instrument import Collision, Instrument, load_instrument
+from ._outputs import plot_plan, write_plan_csv
 from ._plan import Plan, default_interest, plan_measurements
 
 __all__ = [
@@ -23,4 +24,6 @@ __all__ = [
     "Plan",
     "default_interest",
     "plan_measurements",
+    "plot_plan",
+    "write_plan_csv",
 ]

@@ -11,7 +11,7 @@ from ._plan import Plan
 
 def write_plan_csv(plan: Plan, path, overwrite: bool = False) -> Path:
     """One row per configuration, best first: rank, θi, φi, θo, φo (degrees), the stderr expected after it."""
-    from ..io._atomic import atomic_write
+    from .._atomic import atomic_write
 
     path = Path(path)
     if path.exists() and not overwrite:
@@ -41,7 +41,7 @@ def plot_plan(plan: Plan, path, overwrite: bool = False) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..io._atomic import atomic_write
+    from .._atomic import atomic_write
 
     path = Path(path)
     if path.exists() and not overwrite:

@@ -15,8 +15,8 @@ from urllib.parse import quote
 
 import numpy as np
 
+from .._atomic import atomic_folder
 from ..data import Measurements
-from ..io._atomic import atomic_folder
 from .json import write_json
 from .posterior_report import _png, write_posterior_report
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from .._channels import display_channel
 from ..data import Measurements
-from ..io._atomic import atomic_write
 
 
 def plot_fit_slices(

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_folder
 from .._channels import display_channel
 from .._format import MAX_DECIMALS, decimal_place, rounded_to, value_with_error
 from ..data import Measurements
-from ..io._atomic import atomic_folder
 from .json import write_json
 
 

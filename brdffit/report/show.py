@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from .._channels import display_channel
 from ..data import Measurements
-from ..io._atomic import atomic_write
 
 # at most this many samples are drawn in a plot: more would fill the same pixels at the cost of memory and time
 MAX_DRAWN = 5_000

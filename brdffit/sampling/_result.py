@@ -127,7 +127,7 @@ class Posterior:
 
     def save_npz(self, path) -> None:
         """The full chain, log-probabilities and names as a numpy ``.npz``."""
-        from ..io._atomic import atomic_write
+        from .._atomic import atomic_write
 
         with atomic_write(path, "wb") as stream:
             np.savez(

@@ -127,7 +127,7 @@ def write_maps(
     folder, result: BatchResult, height: int, width: int, source: str | None = None, overwrite: bool = False
 ) -> Path:
     """A maps folder: ``params.exr`` (named channels), ``maps.json``, ``previews/*.png``; atomic."""
-    from ..io._atomic import atomic_folder
+    from .._atomic import atomic_folder
 
     planes = result_planes(result, height, width)
     with atomic_folder(folder, overwrite=overwrite) as staging:
