@@ -37,6 +37,8 @@ from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 
+from ._compat import adopt_jax_cache_entries
+
 _FOLDER: Path | None = None
 _FOLDER_MAX: int | None = None  # bytes the stored exports may take (None: no limit)
 _LOADED: dict[tuple[Path, str], Callable] = {}  # (folder, module name) → its jitted call, in this process
@@ -82,34 +84,9 @@ def use_compilation_cache(directory) -> None:
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
     jax.config.update("jax_compilation_cache_max_size", -1 if limit is None else limit * 4 // 5)
     if limit is not None:
-        _adopt_entries(Path(directory))
+        adopt_jax_cache_entries(directory)
     enable(Path(directory) / "exports")
     _FOLDER_MAX = None if limit is None else limit // 5
-
-
-def _adopt_entries(directory: Path) -> None:
-    """Give every program in ``directory`` the last-use file (``KEY-atime``) that JAX's eviction reads.
-
-    JAX's eviction reads a ``-atime`` file for every entry, and only a process that evicts writes
-    them: an entry written by one that does not (a script that pointed JAX at this folder with no
-    size limit) would make the next eviction fail.  Adopted entries count as used when written.
-    Done under JAX's own lock file, as its eviction is.
-    """
-    try:
-        import filelock
-
-        entries = [
-            p for p in directory.glob("*-cache") if not p.with_name(p.name[: -len("-cache")] + "-atime").exists()
-        ]
-        if not entries:
-            return
-        with filelock.FileLock(directory / ".lockfile", timeout=10):
-            for entry in entries:
-                atime = entry.with_name(entry.name[: -len("-cache")] + "-atime")
-                if entry.exists() and not atime.exists():
-                    atime.write_bytes(entry.stat().st_mtime_ns.to_bytes(8, "little"))
-    except Exception:  # noqa: BLE001 — an unreadable folder or a busy lock: JAX's own handling applies
-        return
 
 
 def enable_compilation_cache() -> None:

@@ -15,7 +15,7 @@ import optimistix as optx
 
 from .. import devices
 from .._choices import DEFAULT_CHUNK  # noqa: F401 — JAX-free, for the CLI's default
-from .._compat import result_index
+from .._compat import final_jacobian, result_index
 from .._xla import cpu_compiler_options
 from ..fitting._layout import Layout, residual_function, residuals_at
 from ..fitting._lm import levenberg_marquardt
@@ -131,7 +131,7 @@ def _final_normal_matrix(layout: Layout, solution):
     size = len(layout.free) + (layout.n_lobes - 1 if layout.weights_free else 0)
     if layout.weights_free:
         return jnp.full((size, size), jnp.nan)
-    jac = lx.materialise(solution.state.f_info.jac).as_matrix()
+    jac = lx.materialise(final_jacobian(solution)).as_matrix()
     slope = jnp.diag(jax.jacfwd(lambda u: jnp.stack([layout.params(u)[n] for n, *_ in layout.free]))(solution.value))
     gram = (jac.T @ jac) / (slope[:, None] * slope[None, :])
     return jnp.where(jnp.all(jnp.isfinite(gram)), gram, jnp.nan)

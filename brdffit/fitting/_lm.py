@@ -15,6 +15,8 @@ import jax.scipy as jsp
 import lineax as lx
 import optimistix as optx
 
+from .._compat import trust_region_step_size, with_trust_region_step_size
+
 
 def levenberg_marquardt(rtol: float, atol: float) -> optx.LevenbergMarquardt:
     """optimistix's Levenberg–Marquardt as brdffit uses it.
@@ -86,5 +88,5 @@ class _RoundingTolerantTrustRegion(optx.ClassicalTrustRegion):
         step_size, accept, result, new_state = super().step(first_step, y, y_eval, f_info, f_eval_info, state)
         loss, loss_eval = f_info.as_min(), f_eval_info.as_min()
         tie = jnp.abs(loss_eval - loss) <= ROUNDING_EPS * jnp.finfo(jnp.result_type(loss)).eps * jnp.abs(loss)
-        step_size = jnp.where(tie & ~accept, state.step_size, step_size)
-        return step_size, accept | tie, result, eqx.tree_at(lambda s: s.step_size, new_state, step_size)
+        step_size = jnp.where(tie & ~accept, trust_region_step_size(state), step_size)
+        return step_size, accept | tie, result, with_trust_region_step_size(new_state, step_size)

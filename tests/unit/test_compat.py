@@ -7,6 +7,8 @@ import sys
 
 import jax
 import jax.numpy as jnp
+import lineax as lx
+import numpy as np
 import optimistix as optx
 
 from brdffit import _compat
@@ -47,6 +49,43 @@ def test_result_index_inside_jit_from_a_real_solve():
     index = int(jax.jit(solve)(jnp.array([3.0, -2.0])))
     assert _compat.result_names()[index] != "successful"  # one step cannot converge
     assert status_message(index)  # and it has a message
+
+
+def test_final_jacobian_is_the_jacobian_at_the_solution():
+    """What ``brdffit.fit_batch``'s standard errors read: ∂r/∂y at ``solution.value``, from a real LM solve."""
+
+    def residuals(y, args):
+        return jnp.stack([y[0] - 3.0, 2.0 * (y[1] + 2.0), 0.5 * y[0] * y[1] - args])
+
+    solver = optx.LevenbergMarquardt(rtol=1e-12, atol=1e-12)
+    solution = optx.least_squares(residuals, solver, jnp.array([1.0, 1.0]), args=1.0, max_steps=200, throw=False)
+    assert _compat.result_names()[int(_compat.result_index(solution.result))] == "successful"
+    held = lx.materialise(_compat.final_jacobian(solution)).as_matrix()
+    fresh = jax.jacfwd(residuals)(solution.value, 1.0)
+    np.testing.assert_allclose(held, fresh, rtol=1e-10, atol=1e-12)
+
+
+def test_trust_region_step_size_reads_and_replaces_the_search_state():
+    search = optx.ClassicalTrustRegion()
+    state = search.init(jnp.zeros(2), None)
+    assert float(_compat.trust_region_step_size(state)) > 0
+    replaced = _compat.with_trust_region_step_size(state, jnp.array(0.25))
+    assert type(replaced) is type(state)
+    assert float(_compat.trust_region_step_size(replaced)) == 0.25
+    assert float(_compat.trust_region_step_size(state)) != 0.25  # a copy: the state itself is unchanged
+
+
+def test_adopted_cache_entries_let_jax_evict(tmp_path):
+    """An entry written with no size limit has no ``-atime`` file; adopted, JAX's own eviction can drop it."""
+    from jax._src.lru_cache import LRUCache  # the class behind jax_compilation_cache_dir
+
+    LRUCache(str(tmp_path), max_size=-1).put("old", b"x" * 100)  # no limit: no -atime file
+    assert (tmp_path / "old-cache").exists() and not (tmp_path / "old-atime").exists()
+    _compat.adopt_jax_cache_entries(tmp_path)
+    atime = (tmp_path / "old-atime").read_bytes()
+    assert int.from_bytes(atime, "little") == (tmp_path / "old-cache").stat().st_mtime_ns
+    LRUCache(str(tmp_path), max_size=150).put("new", b"y" * 100)  # evicts "old", reading its -atime
+    assert not (tmp_path / "old-cache").exists() and (tmp_path / "new-cache").exists()
 
 
 def test_jax_backends_started_after_a_computation():
