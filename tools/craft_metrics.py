@@ -42,6 +42,11 @@ def _resolve(module: str, node: ast.ImportFrom, is_package: bool) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
+def _is_private(name: str) -> bool:
+    """``_name`` is private; a dunder (``__version__``, ``__init__``) is not (import-linter's rule too)."""
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
 def private_cross_imports(path: Path):
     module = _module_name(path)
     own = _package_of(module)
@@ -59,12 +64,12 @@ def private_cross_imports(path: Path):
             other = _package_of(source)
             if other == own or other == "brdffit":
                 # the root's own private modules are the shared bottom layer; a private *name* from one counts
-                private_name = bool(name) and name.startswith("_") and not (ROOT / "brdffit" / f"{name}.py").exists()
+                private_name = bool(name) and _is_private(name) and not (ROOT / "brdffit" / f"{name}.py").exists()
                 if other == "brdffit" and own != "brdffit" and private_name:
                     yield node.lineno, f"{source}.{name}"
                 continue
-            private_module = any(part.startswith("_") and part != "__init__" for part in source.split(".")[2:])
-            private_name = bool(name) and name.startswith("_")
+            private_module = any(_is_private(part) for part in source.split(".")[2:])
+            private_name = bool(name) and _is_private(name)
             if private_module or private_name:
                 yield node.lineno, f"{source}" + (f".{name}" if name else "")
 
