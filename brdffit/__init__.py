@@ -69,6 +69,7 @@ _LOCATIONS = {
 
 
 if TYPE_CHECKING:  # the same names for type checkers and the API pages (static analysis)
+    __version__: str
     from . import conventions, geometry, models, report
     from ._evaluate import (
         brdf_cos_to_brdf,

@@ -148,7 +148,7 @@ def _signature(args) -> str:
 
     leaves, tree = jax.tree_util.tree_flatten(args)
     shapes = ",".join(f"{getattr(x, 'dtype', type(x).__name__)}{tuple(getattr(x, 'shape', ()))}" for x in leaves)
-    return f"{tree}|{shapes}|x64={jax.config.jax_enable_x64}"
+    return f"{tree}|{shapes}|x64={jax.config.jax_enable_x64}"  # pyright: ignore[reportAttributeAccessIssue]  # jax's Config declares no flags
 
 
 def call(function: Callable, key: str, *args, compiler_options: Callable[[], dict | None] = dict):
@@ -209,7 +209,7 @@ def remember(name: str, value: str) -> None:
         return
 
 
-def _write_atomically(path: Path, data: bytes) -> None:
+def _write_atomically(path: Path, data: bytes | bytearray) -> None:
     """``data`` into ``path`` through a staging file renamed into place: a reader never sees half a file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     staging = path.with_name(f".{path.name}.{os.getpid()}")

@@ -45,7 +45,7 @@ def channel_labels(channels: int, wavelengths: tuple[float, ...] = ()) -> tuple[
     return ("value",) if channels == 1 else RGB_COLUMNS
 
 
-def display_channel(channels: int, wavelengths: tuple[float, ...] = ()) -> int | None:
+def display_channel(channels: int, wavelengths: tuple[float, ...] | None = ()) -> int | None:
     """The channel a one-channel plot shows: none for mono, green for RGB, the one nearest 555 nm for spectra."""
     if wavelengths:
         return int(np.argmin(np.abs(np.asarray(wavelengths) - PHOTOPIC_PEAK_NM)))

@@ -33,7 +33,7 @@ def _known(error: float | None) -> bool:
 def decimal_place(error: float | None, digits: int = ERROR_DIGITS) -> int | None:
     """The decimal place (digits after the point; negative for tens, hundreds …) that keeps
     ``digits`` significant digits of ``error``; ``None`` when the error is unknown, zero or infinite."""
-    if not _known(error):
+    if error is None or not _known(error):
         return None
     place = digits - 1 - _exponent(error)
     # rounding can carry into a new digit (0.00996 → 0.010): the place then moves one to the left
@@ -88,7 +88,7 @@ def round_to_error(value: float, error: float | None, digits: int = ERROR_DIGITS
     An unknown, zero or infinite error gives the value to six significant digits and ``None``.
     """
     place = decimal_place(error, digits)
-    if place is None:
+    if place is None or error is None:  # (an error of None has no place)
         return format_at(value, None), None
     sci = scientific(max(abs(value), error), place)
     return format_at(value, place, sci), format_at(error, place, sci)
@@ -102,6 +102,6 @@ def value_with_error(value: float, error: float | None, digits: int = ERROR_DIGI
 
 def relative_percent(value: float, error: float | None) -> str:
     """The error as a percentage of the value, to two significant digits (``"3.4%"``)."""
-    if not _known(error) or not value or not math.isfinite(value):
+    if error is None or not _known(error) or not value or not math.isfinite(value):
         return ""
     return f"{100.0 * error / abs(value):.2g}%"

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Callable
 from functools import lru_cache, update_wrapper
 from typing import Any
 
@@ -137,10 +138,10 @@ def call_stored(function, key: str, *args):
 def _traced(tree) -> bool:
     import jax
 
-    return any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(tree))
+    return any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(tree))  # pyright: ignore[reportAttributeAccessIssue]  # jax imports jax.core
 
 
-def jit(function=None, **kwargs):
+def jit(function: Callable[..., Any] | None = None, **kwargs: Any) -> Any:
     """``jax.jit`` for brdffit's programs: also usable as ``@partial(jit, static_argnums=…)``."""
     if function is None:
         return lambda f: _Jit(f, kwargs)

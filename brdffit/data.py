@@ -113,7 +113,7 @@ class Measurements:
     def kind(self) -> str:
         """``"mono"``, ``"RGB"`` or ``"spectral (C wavelengths, a–b nm)"``."""
         if self.spectral:
-            return f"spectral ({self.channels} wavelengths, {self.wavelengths[0]:g}–{self.wavelengths[-1]:g} nm)"
+            return f"spectral ({self.channels} wavelengths, {self.wavelengths[0]:g}–{self.wavelengths[-1]:g} nm)"  # pyright: ignore[reportOptionalSubscript]  # spectral: wavelengths set
         return "mono" if self.channels == 1 else "RGB"
 
     def to_rgb(self) -> Measurements:
@@ -148,12 +148,12 @@ class Measurements:
         # The arrays are immutable, so the geometry is computed once per object: a model
         # comparison or a refit from Python then pays for it once.
         wi, wo = (_frozen(v) for v in directions_from_degrees(self.theta_i, self.phi_i, self.theta_o, self.phi_o))
-        return wi, wo
+        return wi, wo  # pyright: ignore[reportReturnType]  # arrays in, arrays out
 
     @cached_property
     def half_angles(self) -> np.ndarray:
         """θh in radians of every sample: the angle between N and the half vector (computed once)."""
-        return _frozen(np.deg2rad(half_angle_degrees(*self._directions)))
+        return _frozen(np.deg2rad(half_angle_degrees(*self._directions)))  # pyright: ignore[reportReturnType]  # arrays in, arrays out
 
     def in_plane(self, tolerance: float = 1e-6) -> np.ndarray:
         """Mask of samples whose ωi, ωo and N share a plane (Δφ ≡ 0 or 180°, or θ = 0)."""

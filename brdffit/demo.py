@@ -76,7 +76,7 @@ def run_demo(
             # the sampler keeps one core (its calls are short); the fits' figures need only the fits,
             # so a second process draws them on the other core meanwhile
             pool = background.enter_context(ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")))
-            cache_dir = jax.config.jax_compilation_cache_dir
+            cache_dir = jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]  # jax's Config declares no flags
             drawing = pool.submit(draw_fit_figures, measurements, best_three, staging, cache_dir)
         post = posterior(
             measurements,

@@ -95,7 +95,7 @@ class BlockCheckpoint:
         handle, temporary = tempfile.mkstemp(prefix=f".{self.path(block).name}.", suffix=".tmp", dir=self.folder)
         try:
             with os.fdopen(handle, "wb") as stream:
-                np.savez(stream, **arrays)
+                np.savez(stream, **arrays)  # pyright: ignore[reportArgumentType]  # numpy's stub: names, not arrays
                 stream.flush()
                 os.fsync(stream.fileno())
             os.replace(temporary, self.path(block))

@@ -64,13 +64,25 @@ def fit_batch(
     the Beckmann-equivalent ``roughness`` range (widen it for mirror-like
     materials, e.g. (0.002, 1) for MERL's acrylics).  ``max_steps`` caps
     the first pass; non-converged problems get ``retry_steps`` more from
-    their second-best start.  ``progress=True`` shows a progress bar.
+    their second-best start.  With ``progress``, a progress bar is shown.
     ``compile_for`` chooses XLA's options for the solver's programs:
     ``"compile"`` (quicker to compile, may run more slowly), ``"run"``
     (XLA's defaults) or ``"auto"``: ``"compile"`` for a batch of at most
     ``QUICK_COMPILE_UP_TO`` (4,096) problems.  A batch fitted in blocks
     (``fit_in_blocks``) should be given the choice for its whole size
     (``compile_choice``).
+
+    - ``model``: a name (``"ggx"``) or a ``Model`` with the problems' channel count.
+    - ``fix``: parameters held at given values in every problem, e.g. ``{"f0": 0.04}``
+      (not a mixture's weights).
+    - ``bounds``: narrower bounds, e.g. ``{"sigma": (0.05, 0.5)}``, as in ``brdffit.fit``.
+    - ``chunk_size``: problems solved together in one vectorised (``vmap``) program.
+    - ``block_size``: problems sent to the device at a time (rounded up to whole chunks).
+    - ``first_steps``: the steps every problem gets before the batch is compacted to those
+      still running, which go on to ``max_steps``.
+    - ``rtol`` / ``atol``: the solver's relative and absolute tolerances (optimistix's
+      Levenberg–Marquardt; the batch defaults ``BATCH_RTOL`` = ``BATCH_ATOL`` = 1e-7).
+    - ``options``: model options for a model given by name (``masking="correlated"``).
     """
     started = time.perf_counter()
     if not isinstance(problems, Problems):
@@ -148,7 +160,7 @@ def fit_batch(
         has_data,
         retry_steps=int(retry_steps),
         held_mask=held_mask,
-        gram=gram,
+        gram=gram,  # pyright: ignore[reportArgumentType]  # set with a retry
     )
     hold(sides)
     retry = np.flatnonzero((status == NOT_CONVERGED) & has_data)
@@ -159,7 +171,7 @@ def fit_batch(
         )
         better = (result_retry == 0) | (np.isfinite(cost_retry) & (cost_retry < cost[retry]))
         pick = retry[better]
-        u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]
+        u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]  # pyright: ignore[reportOptionalSubscript]  # set with a retry
         values[pick] = _values_in_model_order(layout, u_retry[better])
         sides[pick] = near_bounds(layout, u_retry[better])
         status[pick] = np.where(result_retry[better] == 0, RETRIED, NOT_CONVERGED)

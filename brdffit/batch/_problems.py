@@ -65,7 +65,7 @@ class Problems:
         for name in ("wi", "wo", "y", "factor", "offset", "slope", "n_values"):
             array = np.ascontiguousarray(getattr(self, name))
             digest.update(f"{name}{array.shape}{array.dtype}".encode())
-            digest.update(memoryview(array).cast("B"))
+            digest.update(memoryview(array).cast("B"))  # pyright: ignore[reportArgumentType]  # an ndarray is a buffer
         return digest.hexdigest()
 
     def as_args(self):
@@ -149,5 +149,5 @@ def problems_from_measurements(
         values[b, :k] = m.values.reshape(k, -1)
         weight[b, :k] = np.where(sample_mask(m, theta_max, retro_hole), 1.0 if m.weight is None else m.weight, 0.0)
         if stderr is not None:
-            stderr[b, :k] = m.stderr.reshape(k, -1)
+            stderr[b, :k] = m.stderr.reshape(k, -1)  # pyright: ignore[reportOptionalMemberAccess]  # checked: stderr given
     return problems_from_arrays(wi, wo, values, stderr=stderr, weight=weight, loss=loss)

@@ -143,7 +143,7 @@ def _solve_on_devices(
     """``_solve_chunks`` with the chunks dealt over every device (``over_devices``); numpy outputs."""
     if jax.process_count() > 1:  # several hosts: one program over the global mesh (JAX's multi-host SPMD)
         mesh = devices.mesh("problem")
-        sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))
+        sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "problem"))  # pyright: ignore[reportArgumentType]  # sharded: a mesh
         out = _chunks_program(compiler_options)(
             layout,
             jax.device_put(u0, sharding),
@@ -297,9 +297,9 @@ def solve_phased(
             problems.take(running),
             max_steps=max_steps - first,
             holds=tuple(h[running] for h in holds),
-            **kwargs,
+            **kwargs,  # pyright: ignore[reportArgumentType]  # keywords of _run
         )
-        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more
+        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more  # pyright: ignore[reportOptionalSubscript]  # set while running
         steps[running] += steps_more
     return u, result, steps, cost, gram
 

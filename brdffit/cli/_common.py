@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 
 class Parser(argparse.ArgumentParser):
@@ -26,7 +30,7 @@ def floats(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
 
 
-def key_values(items, what, convert=float) -> dict:
+def key_values(items, what, convert: Callable[[str], Any] = float) -> dict:
     out = {}
     for item in items or ():
         key, sep, value = item.partition("=")

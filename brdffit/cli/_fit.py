@@ -51,7 +51,7 @@ def add_parser(commands, config_defaults=None) -> None:
 
 
 def run(args) -> int:
-    from ..fitting import compare, fit
+    from ..fitting import FitResult, compare, fit
     from ..models import names
     from ..report import plot_fit_slices, write_json
 
@@ -69,6 +69,7 @@ def run(args) -> int:
         results, payload, best = comparison.ranking, comparison.to_dict(), comparison.best
     else:
         best = fit(measurements, requested[0] if requested else "", throw=False, **kwargs)
+        assert isinstance(best, FitResult)  # one model name (not "all"): one fit
         print(best.report())
         results, payload = [best], best.to_dict()
     validity = _validity(best)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 from ._common import fail, key_values, option_value
 
@@ -72,7 +73,7 @@ def run(args) -> int:
     if out.resolve() == stack.path.parent.resolve() or any(out.resolve() == f.parent for f in stack.files):
         raise ValueError(f"{out}: refusing to write the maps into the folder of the input images")
     options = key_values(args.option, "--option", str)
-    settings = dict(
+    settings: dict[str, Any] = dict(
         fix=key_values(args.fix, "--fix"),
         chunk_size=args.chunk,
         options={k: option_value(v) for k, v in options.items()},

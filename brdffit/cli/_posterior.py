@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from ._common import add_format_argument, check_output, fail, key_values, read
 
@@ -99,7 +100,7 @@ def run(args) -> int:
         raise ValueError("a --prior is not NAME=PRIOR")
     fix = key_values(args.fix, "fix")
     priors.update({k: f"fixed({v})" for k, v in fix.items()})
-    kwargs = dict(
+    kwargs: dict[str, Any] = dict(
         priors=priors,
         likelihood=args.likelihood,
         walkers=args.walkers,

@@ -138,6 +138,7 @@ def run(args) -> int:
                 f"({kind}), {args.design} design, noise {noise.describe() or 'none'}, seed {args.seed}{skipped}"
             )
         return 0
+    assert model is not None  # made above whenever --material is not given
     measurements = data_synth.synthesize(model, params, design, noise, seed=args.seed)
     write_csv(measurements, args.out, overwrite=args.force)
     if not args.quiet:

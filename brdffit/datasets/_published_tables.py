@@ -77,7 +77,7 @@ def _tokens(text: str, where: str):
         if not match or match.end() == position:
             raise TableError(f"{where}: cannot read {text[position : position + 20]!r}")
         kind = match.lastgroup
-        out.append((kind, match.group(kind)))
+        out.append((kind, match.group(kind)))  # pyright: ignore[reportArgumentType, reportCallIssue]  # a match names its group
         position = match.end()
     return out
 
@@ -100,7 +100,7 @@ class _Parser:
         kind, text = self.peek()
         if kind == "number":
             self.i += 1
-            return float(text)
+            return float(text)  # pyright: ignore[reportArgumentType]  # a number token has text
         if text == "[":
             self.take(value="[")
             items = [self.value()]
@@ -155,7 +155,7 @@ def parse_line(text: str, table: str = "", line: int = 0) -> PublishedFit:
 
 
 def _table_path(name: str) -> Path:
-    return Path(str(resources.files(__package__).joinpath("data").joinpath("published_fits").joinpath(name)))
+    return Path(str(resources.files(__package__).joinpath("data").joinpath("published_fits").joinpath(name)))  # pyright: ignore[reportArgumentType]  # a package's module
 
 
 def read_table(name_or_path) -> list[PublishedFit]:

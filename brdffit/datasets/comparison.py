@@ -172,7 +172,7 @@ def spearman(a, b) -> float:
     from scipy.stats import spearmanr
 
     ok = np.isfinite(a) & np.isfinite(b)
-    return float(spearmanr(a[ok], b[ok]).statistic) if ok.sum() > 2 else math.nan
+    return float(spearmanr(a[ok], b[ok]).statistic) if ok.sum() > 2 else math.nan  # pyright: ignore[reportAttributeAccessIssue]  # scipy-stubs
 
 
 def run(tables, n_materials=None, design=("merl", (32, 16, 16)), out: Path | None = None, say=print, only=None):
@@ -524,7 +524,7 @@ def write_context(context, summary, out: Path, design, n_samples):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="compare_published.py", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="compare_published.py", description=__doc__.splitlines()[0])  # pyright: ignore[reportOptionalMemberAccess]  # it has one
     parser.add_argument("--out", default="compare_published", help="output folder (default compare_published/)")
     parser.add_argument("--tables", default="ngan", help=f"ngan, low, all, or a comma list of {', '.join(TABLES)}")
     parser.add_argument("--materials", type=int, default=None, help="only the first N materials of each table")

@@ -25,11 +25,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..geometry import half_difference as network_input  # the network's input: (sin θh, 0, cos θh, d)
+
+if TYPE_CHECKING:
+    from ..io.tables import TabulatedMaterial
 
 COLLECTIONS = ("merl", "rgl", "nielsen")
 _KEYS = ("W1", "b1", "W2", "b2", "W3", "b3")
@@ -41,7 +44,7 @@ SOURCE = (
 
 @lru_cache(maxsize=1)
 def _archive() -> dict[str, np.ndarray]:
-    with resources.files(__package__).joinpath("data").joinpath("nbrdf.npz").open("rb") as stream:
+    with resources.files(__package__).joinpath("data").joinpath("nbrdf.npz").open("rb") as stream:  # pyright: ignore[reportArgumentType]  # a package's module
         with np.load(stream, allow_pickle=False) as npz:
             return {key: npz[key] for key in npz.files}
 
@@ -131,7 +134,7 @@ def _unknown(name: str) -> str:
 
 
 def measure(
-    material: NBRDF | str,
+    material: NBRDF | TabulatedMaterial | str,
     theta_i,
     phi_i,
     theta_o,
@@ -169,10 +172,12 @@ def measure(
         "units": "linear RGB BRDF in 1/sr; angles in degrees",
     }
     wavelengths = getattr(material, "wavelengths", None)
-    return Measurements(*arrays, values, stderr, metadata=metadata, wavelengths=wavelengths)
+    return Measurements(
+        arrays[0], arrays[1], arrays[2], arrays[3], values, stderr, metadata=metadata, wavelengths=wavelengths
+    )
 
 
-def synthesize_material(material: NBRDF | str, design, noise=None, seed: int = 0):
+def synthesize_material(material: NBRDF | TabulatedMaterial | str, design, noise=None, seed: int = 0):
     """``measure`` over a design object (``theta_i``, ``phi_i``, ``theta_o``, ``phi_o`` in degrees and a
     ``description`` dict, e.g. ``data_synth.make_design``): ``brdffit synth --material``."""
     return measure(

@@ -149,7 +149,8 @@ def refit_maps(maps: ParameterMaps, chunk: int = 256) -> dict:
     )
     alpha = np.sqrt(np.prod(np.clip(widths, 1e-3, None), axis=-1))
     dirs = rf.directions(
-        [(float(np.min(widths)), float(np.min(widths))), (float(np.max(widths)),) * 2], **TEXEL_DIRECTIONS
+        [(float(np.min(widths)), float(np.min(widths))), (float(np.max(widths)),) * 2],  # pyright: ignore[reportArgumentType]  # (x,) * 2 is a pair
+        **TEXEL_DIRECTIONS,  # pyright: ignore[reportArgumentType]  # a dict of several types
     )
     target = GltfModel(channels=model.channels)
     stems = [""] if model.channels == 1 else ["_r", "_g", "_b"]

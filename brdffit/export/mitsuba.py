@@ -106,7 +106,7 @@ def blend_tree(terms: list[tuple[dict, str, list[float]]]) -> tuple[dict, float]
             if node is None
             else {"type": "blendbsdf", "weight": float(p / running), "bsdf_0": node, "bsdf_1": leaf}
         )
-    return node, total
+    return node, total  # pyright: ignore[reportReturnType]  # a material has a lobe
 
 
 def _bsdf_dict(target: rf.LobeSum, values: dict[str, float]) -> tuple[dict, float]:
@@ -175,7 +175,7 @@ def _xml_value(name: str, value, indent: str) -> str:
         return f'{indent}<rgb name="{name}" value="{text}"/>'
     if isinstance(value, str):
         return f'{indent}<string name="{name}" value="{value}"/>'
-    return f'{indent}<float name="{name}" value="{float(value):.9g}"/>'
+    return f'{indent}<float name="{name}" value="{float(value):.9g}"/>'  # pyright: ignore[reportArgumentType]  # a number here
 
 
 def _xml_bsdf(bsdf: dict, indent: str, root: bool = False, identifier: str | None = None) -> list[str]:

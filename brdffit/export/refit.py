@@ -331,7 +331,7 @@ def _target_brdf(target: Target, values, wi, wo):
 @float64
 def target_values(target: Target, values: Mapping[str, float], dirs: Directions) -> np.ndarray:
     """The target's f_r at ``dirs``, (N, channels)."""
-    values = {k: jnp.asarray(float(v), jnp.float64) for k, v in values.items()}
+    values = {k: jnp.asarray(float(v), jnp.float64) for k, v in values.items()}  # pyright: ignore[reportAssignmentType]  # floats as 0-d arrays
     return np.asarray(_target_brdf(target, values, jnp.asarray(dirs.wi), jnp.asarray(dirs.wo)))
 
 

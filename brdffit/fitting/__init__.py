@@ -40,6 +40,6 @@ __all__ = [
     "fit",
     "ConvergenceError",
     "LeastSquaresResult",
-    "NormalCholesky",
+    "NormalCholesky",  # pyright: ignore[reportUnsupportedDunderAll]  # __getattr__ gives it
     "least_squares",
 ]

@@ -190,7 +190,7 @@ def compare(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        cache_dir = jax.config.jax_compilation_cache_dir
+        cache_dir = jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]  # jax's Config declares no flags
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(min(workers, len(models)), mp_context=context) as pool:
             # mixtures compile longest: start them first so the pool stays balanced

@@ -44,6 +44,8 @@ def fit(
     - ``options``: model options (``masking="correlated"``, ``thread_phi``).
     - ``max_steps``: the solver's step limit (default 500, 2,000 for a mixture); at the limit,
       MINUIT's EDM test decides whether the fit has reached its minimum.
+    - ``rtol`` / ``atol``: the solver's relative and absolute tolerances (optimistix's
+      Levenberg–Marquardt; defaults ``DEFAULT_RTOL``, ``DEFAULT_ATOL``).
     - ``throw``: raise ``FitError`` when the solver does not converge (else inspect ``.converged``).
     """
     settings = dict(
@@ -60,5 +62,5 @@ def fit(
         atol=atol,
     )
     if (isinstance(model, str) and model == "all") or isinstance(model, (list, tuple)):
-        return compare(measurements, names() if isinstance(model, str) else model, **settings)
-    return fit_model(measurements, model, throw=throw, **settings)
+        return compare(measurements, names() if isinstance(model, str) else model, **settings)  # pyright: ignore[reportArgumentType]  # fit's keywords
+    return fit_model(measurements, model, throw=throw, **settings)  # pyright: ignore[reportArgumentType]  # fit's keywords; one model

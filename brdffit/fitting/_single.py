@@ -316,7 +316,7 @@ def _summarise(
     sd = np.sqrt(np.clip(np.diag(covariance), 0.0, None)) if names_q else np.zeros(0)
     stderr = {name: None for name in params}
     for name, value in zip(names_q, sd):
-        stderr[name] = float(value) if np.isfinite(value) else None
+        stderr[name] = float(value) if np.isfinite(value) else None  # pyright: ignore[reportArgumentType]  # None: not finite
 
     n = max(n_values, 1)
     log_term = n * math.log(cost / n) if cost > 0 else -math.inf

@@ -34,7 +34,8 @@ def atomic_write(path, mode="w", overwrite=True, protect=()):
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     os.chmod(temporary, 0o666 & ~_umask())  # mkstemp's 0600 would make outputs private
     try:
-        with os.fdopen(handle, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})) as stream:
+        text = "b" not in mode
+        with os.fdopen(handle, mode, encoding="utf-8" if text else None, newline="" if text else None) as stream:
             yield stream
         os.replace(temporary, path)
     except BaseException:

@@ -171,7 +171,7 @@ def write_astm(measurements: Measurements, path, *, overwrite: bool = False) -> 
     """Write ``measurements`` as an ASTM E1392 file, atomically (see the module docstring)."""
     path = Path(path)
     if measurements.spectral:
-        channels = [f"{w:g}nm" for w in measurements.wavelengths]
+        channels = [f"{w:g}nm" for w in measurements.wavelengths]  # pyright: ignore[reportOptionalIterable]  # spectral: wavelengths set
     else:
         channels = [c.upper() for c in RGB_COLUMNS] if measurements.channels == 3 else [MONO_COLUMN]
     metadata = measurements.metadata

@@ -274,7 +274,7 @@ def _read_spectra(path: Path, column, columns: dict[str, int], metadata: dict, l
     if len(wavelengths) == 1:  # one wavelength: mono data, the wavelength kept as metadata
         metadata = dict(metadata, wavelength_nm=float(wavelengths[0]))
         angles = [column(name) for name in ANGLE_COLUMNS]
-        return Measurements(*angles, column("value"), stderr_rows, weight_rows, metadata, str(path))
+        return Measurements(*angles, column("value"), stderr_rows, weight_rows, metadata, str(path))  # pyright: ignore[reportCallIssue]  # four angle columns
     angles = np.stack([column(name) for name in ANGLE_COLUMNS], axis=1)
     geometries, first, inverse, counts = np.unique(
         angles, axis=0, return_index=True, return_inverse=True, return_counts=True
@@ -374,7 +374,7 @@ def write_csv(
         count = measurements.channels
         data = [np.repeat(a, count) for a in data]
         names += ["wavelength", "value"]
-        data += [np.tile(measurements.wavelengths, len(measurements)), measurements.values.ravel()]
+        data += [np.tile(measurements.wavelengths, len(measurements)), measurements.values.ravel()]  # pyright: ignore[reportArgumentType, reportCallIssue]  # spectral: wavelengths set
         if measurements.stderr is not None:
             names.append("stderr")
             data.append(measurements.stderr.ravel())
@@ -382,10 +382,10 @@ def write_csv(
             names.append("weight")
             data.append(np.repeat(measurements.weight, count))
     elif measurements.channels == 1:
-        names.append("value")
+        names.append("value")  # pyright: ignore[reportArgumentType]  # column names
         data.append(measurements.values)
         if measurements.stderr is not None:
-            names.append("stderr")
+            names.append("stderr")  # pyright: ignore[reportArgumentType]  # column names
             data.append(measurements.stderr)
     else:
         names += list(RGB_COLUMNS)
@@ -394,7 +394,7 @@ def write_csv(
             names += [f"stderr_{c}" for c in RGB_COLUMNS]
             data += list(measurements.stderr.T)
     if measurements.weight is not None and not measurements.spectral:
-        names.append("weight")
+        names.append("weight")  # pyright: ignore[reportArgumentType]  # column names
         data.append(measurements.weight)
     protect = [measurements.source] if measurements.source else []
     with atomic_write(path, overwrite=overwrite, protect=protect) as stream:

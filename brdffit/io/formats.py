@@ -216,7 +216,7 @@ def detect(path, *, for_writing: bool = False) -> Format:
     # row of five numbers, which is all a lumos file shows); else the extension's own reader, which
     # says what is wrong, or brdffit's CSV
     candidates = sorted((f for f in FORMATS.values() if f.sniff is not None), key=lambda f: f.name == "lumos")
-    sniffed = [f for f in candidates if f.sniff(head)]
+    sniffed = [f for f in candidates if f.sniff is not None and f.sniff(head)]
     if sniffed:
         return sniffed[0]
     return by_extension[0] if by_extension else FORMATS["csv"]

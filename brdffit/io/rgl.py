@@ -39,8 +39,9 @@ from __future__ import annotations
 
 import itertools
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
@@ -75,7 +76,7 @@ def read_tensor_file(path) -> dict[str, np.ndarray]:
     except OSError as error:
         raise MeasurementFileError(path, 0, 0, error.strerror or str(error)) from None
 
-    def fail(offset, message):
+    def fail(offset, message) -> NoReturn:
         raise MeasurementFileError(path, 0, 0, f"byte {offset}: {message}")
 
     if buffer[:12] != MAGIC:
@@ -170,7 +171,7 @@ class _Warp:
             norm = 1.0 / marg[..., -1:] if normalize else np.ones_like(marg[..., -1:])
             self.cond, self.marg, self.data = cond * norm[..., None], marg * norm, data * norm[..., None]
 
-    def blend(self, array, values, n: int):
+    def blend(self, array, values, n: int) -> np.ndarray:
         """``array``'s slices interpolated linearly at each of ``n`` samples' parameter values: (n, …).
 
         A sum over the 2^D neighbouring slices, each gathered per sample, so memory stays (n, H, W).
@@ -194,7 +195,7 @@ class _Warp:
         for corner in itertools.product(*corners):
             weight = np.prod([w for _, w in corner], axis=0).reshape(shape)
             out = out + weight * array[tuple(index for index, _ in corner)]
-        return out
+        return out  # pyright: ignore[reportReturnType]  # a sum of slices: an array
 
     def eval(self, u, values=()):
         """Bilinear value at u (n, 2) of the interpolated table: (n,) or (n, channels)."""
@@ -287,6 +288,9 @@ class RglTable:
 
     fields: dict
     source: str | None = None
+    if TYPE_CHECKING:  # set by __post_init__ (not dataclass fields: a table is its fields and source)
+        channels: np.ndarray = field(init=False)
+        _warps: dict[str, _Warp] = field(init=False)
 
     def __post_init__(self):
         missing = [name for name in REQUIRED if name not in self.fields]
@@ -431,7 +435,7 @@ def read_rgl(path) -> Measurements:
         ]
     theta_i, phi_i = degrees_from_vectors(wi)
     theta_o, phi_o = degrees_from_vectors(wo)
-    wavelengths = tuple(float(w) for w in table.wavelengths) if table.spectral else None
+    wavelengths = tuple(float(w) for w in table.wavelengths) if table.wavelengths is not None else None
     return Measurements(
         theta_i,
         phi_i,

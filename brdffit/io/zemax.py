@@ -140,7 +140,7 @@ def read_zemax(path) -> Measurements:
     tokens = _Tokens(path, read_lines(path))
     header: dict[str, str] = {}
     lists: dict[str, np.ndarray] = {}
-    while tokens.peek() is not None and tokens.peek().lower() not in ("monochrome", "tristimulusx", "databegin"):
+    while tokens.peek() is not None and tokens.peek().lower() not in ("monochrome", "tristimulusx", "databegin"):  # pyright: ignore[reportOptionalMemberAccess]  # checked just before
         word, line, column = tokens.next("a keyword")
         key = next((k for k in LISTS if k.lower() == word.lower()), None)
         if key is not None:
@@ -171,7 +171,7 @@ def read_zemax(path) -> Measurements:
     for c, name in enumerate(sets):
         if len(sets) > 1:
             tokens.expect(name)
-        elif tokens.peek() is not None and tokens.peek().lower() == "monochrome":
+        elif tokens.peek() is not None and tokens.peek().lower() == "monochrome":  # pyright: ignore[reportOptionalMemberAccess]  # checked just before
             tokens.next("Monochrome")
         tokens.expect("DataBegin")
         for r in range(len(rotations)):

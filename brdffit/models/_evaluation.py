@@ -28,7 +28,7 @@ def specular(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:
             kwargs["thread_phi"] = np.deg2rad(float(kwargs["thread_phi"]))
         value = lobe.function(wi, wo, **shape, **kwargs)
         total = total + (params[f"w_{index}"] * value if model.is_mixture else value)
-    return total
+    return total  # pyright: ignore[reportReturnType]  # a model has lobes: an array
 
 
 def brdf(model, params, wi: jax.Array, wo: jax.Array) -> jax.Array:

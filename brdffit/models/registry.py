@@ -55,7 +55,7 @@ class LobeSpec:
 
     def roughness_key(self, value: float) -> float:
         """A number that grows with roughness (exponents grow with smoothness)."""
-        kind = {p.name: p.kind for p in self.params}[self.roughness]
+        kind = {p.name: p.kind for p in self.params}[self.roughness]  # pyright: ignore[reportArgumentType]  # asked of a lobe with one
         return -value if kind == "exponent" else value
 
 
@@ -268,7 +268,7 @@ class Model:
             return self.lobes[0].formula
         return " + ".join(f"w_{k}·[{lobe.formula}]" for k, lobe in enumerate(self.lobes))
 
-    def option(self, name: str, default=None):
+    def option(self, name: str, default: Any = None) -> Any:
         return dict(self.options).get(name, default)
 
     def defaults(self) -> dict[str, float]:

@@ -89,7 +89,7 @@ class Instrument:
             )
             keep &= ~inside
         table = np.unique(np.round(np.stack([ti, pi, to, po], axis=1)[keep], 9), axis=0)
-        return tuple(table[:, k] for k in range(4))
+        return table[:, 0], table[:, 1], table[:, 2], table[:, 3]
 
     def noise(self, values: np.ndarray) -> np.ndarray:
         """The stderr of measured values ``values``: relative·|f| + absolute."""

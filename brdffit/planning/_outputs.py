@@ -58,7 +58,7 @@ def plot_plan(plan: Plan, path, overwrite: bool = False) -> Path:
     )
     for k in range(min(10, len(plan))):
         polar.annotate(str(k + 1), (np.deg2rad(plan.phi_o[k] - plan.phi_i[k]), plan.theta_o[k]), fontsize=7)
-    polar.set_rlim(0, 90)
+    polar.set_rlim(0, 90)  # pyright: ignore[reportAttributeAccessIssue]  # a PolarAxes
     polar.set_title("next configurations: θo (radius), φo − φi (angle)", fontsize=9, pad=22)
     figure.colorbar(points, ax=polar, label="θi (°)", shrink=0.8)
     curve = figure.add_subplot(1, 2, 2)

@@ -134,7 +134,7 @@ def _figures(post, measurements: Measurements) -> dict[str, bytes]:
             quantiles=[0.16, 0.5, 0.84],
             show_titles=True,
             # each title's median and ± rounded to two digits of that parameter's posterior spread
-            title_fmt=[_title_format(float(np.std(samples[:, k], ddof=1))) for k in range(samples.shape[1])],
+            title_fmt=[_title_format(float(np.std(samples[:, k], ddof=1))) for k in range(samples.shape[1])],  # pyright: ignore[reportArgumentType]  # corner takes one per parameter
         )
     fig.suptitle("posterior (orange: Levenberg–Marquardt optimum)", y=1.02)
     figures["corner.png"] = _png(fig)

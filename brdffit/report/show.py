@@ -51,7 +51,7 @@ def summarize(measurements: Measurements) -> str:
     shown = range(m.channels)
     if m.channels > MAX_CHANNEL_LINES:  # a long spectrum: every wavelength's range in one line, then a few
         lines.append(f"{'all':<13} {_range(m.values)} 1/sr  over {m.channels} wavelengths")
-        shown = sorted({0, display_channel(m.channels, m.wavelengths), m.channels - 1})
+        shown = sorted({0, display_channel(m.channels, m.wavelengths) or 0, m.channels - 1})
     for index in shown:
         name = m.channel_names[index]
         v = m.values if m.channels == 1 else m.values[:, index]

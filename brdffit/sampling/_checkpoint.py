@@ -124,9 +124,9 @@ class Checkpoint:
             backend.grow(steps, None)
             with h5py.File(staging, "a") as f:  # the whole block at once, as save_step leaves it step by step
                 group = f[GROUP]
-                group["chain"][:steps] = chain
-                group["log_prob"][:steps] = log_prob
-                group["accepted"][:] = sampler.backend.accepted
+                group["chain"][:steps] = chain  # pyright: ignore[reportIndexIssue]  # h5py: a group
+                group["log_prob"][:steps] = log_prob  # pyright: ignore[reportIndexIssue]  # h5py: a group
+                group["accepted"][:] = sampler.backend.accepted  # pyright: ignore[reportIndexIssue]  # h5py: a group
                 for index, value in enumerate(sampler.random_state):
                     group.attrs[f"random_state_{index}"] = value
                 group.attrs["iteration"] = steps

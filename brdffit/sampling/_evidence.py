@@ -110,7 +110,7 @@ def loo(post: Posterior, measurements: Measurements, draws: int = DRAWS):
         return az.loo(data, pointwise=True)
 
 
-def stacking_weights(pointwise: np.ndarray) -> np.ndarray:
+def stacking_weights(pointwise: np.ndarray | Iterable[np.ndarray]) -> np.ndarray:
     """Stacking weights of K models from their pointwise elpd_loo (K, n) (Yao et al. 2018, eq. 4):
 
         w = argmax over the simplex of Σ_j log Σ_k w_k exp(elpd_loo,kj).
@@ -136,7 +136,7 @@ def stacking_weights(pointwise: np.ndarray) -> np.ndarray:
         w = np.exp(log_w)
         gradient_w = responsibility.sum(axis=1)  # ∂/∂log w_k of Σ_j terms_j
         gradient_z = gradient_w - w * gradient_w.sum()
-        return -terms.sum(), -gradient_z[1:]
+        return -terms.sum(), -gradient_z[1:]  # pyright: ignore[reportAttributeAccessIssue]  # scipy-stubs: an array without return_sign
 
     if count == 1:
         return np.ones(1)
@@ -189,7 +189,7 @@ class Evidence:
     def verdict(self) -> str:
         """The ranking in words: how far the best model is ahead of the next, in standard errors."""
         if len(self.rows) < 2:
-            return f"{self.rows[0]['model']}: the only model"
+            return f"{self.rows[0]['model']}: the only model"  # pyright: ignore[reportGeneralTypeIssues]  # never no rows
         first, second = self.rows[0], self.rows[1]
         ratio = second["elpd_diff"] / second["dse"] if second["dse"] > 0 else math.inf
         if ratio > 4:
@@ -273,7 +273,8 @@ def evidence(posteriors: Mapping[str, Posterior], measurements: Measurements, dr
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # elpd differences and their standard errors; the weights are computed here (``stacking_weights``)
-        table = az.compare(results, ic="loo", method="pseudo-BMA") if len(results) > 1 else None
+        # arviz's annotation names InferenceData only; its docs and code take ELPDData (az.loo's results) too
+        table = az.compare(results, ic="loo", method="pseudo-BMA") if len(results) > 1 else None  # pyright: ignore[reportArgumentType]
     order = list(results) if table is None else list(table.index)
     weights = dict(zip(results, stacking_weights([np.asarray(r.loo_i) for r in results.values()])))
     rows = []

@@ -201,7 +201,7 @@ def likelihood_arguments(measurements: Measurements, likelihood: str, nuisance: 
     if likelihood == "lognormal" and not nuisance:
         # the relative stderr of ln y is stderr/|y|
         y = measurements.values.reshape(len(measurements), -1)
-        stderr = measurements.stderr.reshape(len(measurements), -1)
+        stderr = measurements.stderr.reshape(len(measurements), -1)  # pyright: ignore[reportOptionalMemberAccess]  # lognormal, no nuisance: stderr given
         inverse_scale = np.abs(y) / stderr
     else:
         inverse_scale = np.ones_like(data.y)

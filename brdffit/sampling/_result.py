@@ -85,7 +85,7 @@ class Posterior:
 
         if len(self.names) < 2:
             return np.ones((1, 1))
-        return np.atleast_2d(spearmanr(self.samples[:, : len(self.names)]).statistic)
+        return np.atleast_2d(spearmanr(self.samples[:, : len(self.names)]).statistic)  # pyright: ignore[reportAttributeAccessIssue]  # scipy-stubs
 
     def degenerate_pairs(self, limit: float = 0.95) -> list[tuple[str, str, float]]:
         """Pairs whose rank correlation exceeds ``limit`` in magnitude."""

@@ -174,7 +174,7 @@ def posterior(
         "student_t": "chi2" if not nuisance else "absolute",
     }[likelihood]
     if fit is None:
-        fit = run_fit(
+        fit = run_fit(  # pyright: ignore[reportAssignmentType]  # one model: a FitResult
             measurements, model, fix=fixed, loss=loss, theta_max=theta_max, retro_hole=retro_hole, throw=False
         )
     elif fit.model != model:
@@ -205,11 +205,11 @@ def posterior(
     log_prob = _logprob.walker_log_probability(target, args, constant_data=constant_data)
     rng = np.random.default_rng(seed)
     centre = np.array(
-        [fit.values[n] for n in names[: layout.n_free]]
-        + ([math.log(max(math.sqrt(fit.statistics["reduced_chi2"]), 1e-12))] if nuisance else [])
+        [fit.values[n] for n in names[: layout.n_free]]  # pyright: ignore[reportOptionalMemberAccess]  # fitted above
+        + ([math.log(max(math.sqrt(fit.statistics["reduced_chi2"]), 1e-12))] if nuisance else [])  # pyright: ignore[reportOptionalMemberAccess]  # fitted above
     )
     spread = np.array(
-        [(fit.stderr.get(n) or 1e-3 * max(abs(fit.values[n]), 1e-3)) for n in names[: layout.n_free]]
+        [(fit.stderr.get(n) or 1e-3 * max(abs(fit.values[n]), 1e-3)) for n in names[: layout.n_free]]  # pyright: ignore[reportOptionalMemberAccess]  # fitted above
         + ([0.01] if nuisance else [])
     )
     start = centre + 0.1 * spread * rng.standard_normal((walkers, dimension))
@@ -239,7 +239,7 @@ def posterior(
     sampler = emcee.EnsembleSampler(walkers, dimension, log_prob, vectorize=True)
     sampler.random_state = np.random.RandomState(seed).get_state()  # reproducible moves
     done = 0 if store is None else store.resumed_at
-    state = store.restore(sampler) if done else start  # a resumed state carries its random state
+    state = store.restore(sampler) if done else start  # a resumed state carries its random state  # pyright: ignore[reportOptionalMemberAccess]  # done > 0: a store
     commit = None if store is None else (lambda: store.commit(sampler))
     pairs_per_call = data.n_values * -(-walkers // 2)  # emcee evaluates half the walkers at a time
     with devices.one_core(pairs_per_call <= devices.ONE_CORE_UP_TO):  # short calls one after another
@@ -255,7 +255,7 @@ def posterior(
                 block = min(AUTO_BLOCK - done % AUTO_BLOCK, steps - done)
                 state = sampler.run_mcmc(state, block, progress=progress)
                 done += block
-                commit()
+                commit()  # pyright: ignore[reportOptionalCall]  # a store: a commit
     chain, log_probability = sampler.get_chain(), sampler.get_log_prob()
     diagnostics = chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
     if store is not None:
@@ -273,14 +273,14 @@ def posterior(
     return Posterior(
         model,
         names,
-        chain,
-        log_probability,
+        chain,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
+        log_probability,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
         burn,
         thin,
         likelihood,
         prior_text,
         fixed,
-        fit,
+        fit,  # pyright: ignore[reportArgumentType]  # fitted above
         diagnostics,
         derived,
         measurements.source,

@@ -13,8 +13,12 @@ import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..models import Model
 
 _SPECTRAL = re.compile(r"_\d+(p\d+)?nm$")  # kd_450nm: one channel per wavelength (brdffit/_channels.py)
 
@@ -24,7 +28,7 @@ class StoredPosterior:
     """The model of a posterior report folder and its draws after burn-in (``(n, P)``, in ``names`` order)."""
 
     folder: Path
-    model: object
+    model: Model
     names: tuple[str, ...]
     samples: np.ndarray
     fixed: dict[str, float]

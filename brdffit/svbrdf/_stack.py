@@ -99,7 +99,7 @@ def _emitter(table: Any, where: str, strength_keys: tuple[str, str]) -> Emitter:
     strength = _number(table.get(strength_key, 1.0), f"{where}: {strength_key}")
     if not strength > 0:
         raise ValueError(f"{where}: the light's strength must be > 0")
-    vector = tuple(float(v) for v in vector)
+    vector = (float(vector[0]), float(vector[1]), float(vector[2]))
     return (
         Emitter(direction=vector, strength=strength)
         if key == "direction"
@@ -227,7 +227,7 @@ class StackImages:
         except BaseException:
             self.close()
             raise
-        self.height, self.width, self.channels = shape
+        self.height, self.width, self.channels = shape  # pyright: ignore[reportGeneralTypeIssues]  # a stack has images
 
     def rows(self, begin: int, end: int) -> np.ndarray:
         """(n_images, end − begin, W, C) float32 radiance of rows [begin, end)."""
@@ -305,7 +305,7 @@ def stack_problems(
     reads them).
     """
     n_images, rows, width_px, channels = images.shape
-    height = rows if height is None else height
+    height = int(rows) if height is None else height
     wi, wo, irradiance = stack_geometry(stack, height, width_px, (first_row, first_row + rows))
     radiance = np.moveaxis(images.reshape(n_images, rows * width_px, channels), 0, 1).astype(float)
     cos_i = wi[..., 2]
