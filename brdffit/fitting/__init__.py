@@ -85,6 +85,6 @@ __all__ = [
     "fit",
     "ConvergenceError",
     "LeastSquaresResult",
-    "NormalCholesky",
+    "NormalCholesky",  # pyright: ignore[reportUnsupportedDunderAll]  # __getattr__ gives it
     "least_squares",
 ]

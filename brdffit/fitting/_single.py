@@ -264,7 +264,7 @@ def _summarise(
     covariance = _natural_covariance(layout, params, at_bound, args, scale, evaluated)
     converged, status, message, edm = _verdict(layout, covariance, args, optimum, scale)
     sd = np.sqrt(np.clip(np.diag(covariance.matrix), 0.0, None)) if covariance.names else np.zeros(0)
-    stderr = {name: None for name in params}
+    stderr: dict[str, float | None] = {name: None for name in params}
     for name, value in zip(covariance.names, sd):
         stderr[name] = float(value) if np.isfinite(value) else None
 
