@@ -106,7 +106,9 @@ def fit_batch(
     if starts is None:
         if not 0 < roughness[0] < roughness[1]:
             raise ValueError(f"roughness must be (low, high) with 0 < low < high, not {roughness}")
-        best, second = grid_starts(model, layout, problems, fix, limits, int(grid), tuple(map(float, roughness)))
+        best, second = grid_starts(
+            model, layout, problems, fix=fix, limits=limits, count=int(grid), roughness=tuple(map(float, roughness))
+        )
     else:
         best = np.asarray(starts, float)
         if best.shape != (len(problems), len(model.param_names)):
@@ -143,14 +145,14 @@ def fit_batch(
     hold = partial(
         _hold_bounds,
         layout,
-        model,
         solve,
         problems,
-        values,
-        cost,
-        status,
-        steps,
-        has_data,
+        model=model,
+        values=values,
+        cost=cost,
+        status=status,
+        steps=steps,
+        has_data=has_data,
         retry_steps=int(retry_steps),
         held_mask=held_mask,
         gram=gram,  # pyright: ignore[reportArgumentType]  # set with a retry
@@ -176,7 +178,9 @@ def fit_batch(
         hold(sides)
     status = np.where(has_data, status, NO_DATA)
 
-    stderr = _standard_errors(layout, model, values, problems, cost, status, held_mask, sides, gram)
+    stderr = _standard_errors(
+        layout, model, values, problems, cost=cost, status=status, held_mask=held_mask, sides=sides, gram=gram
+    )
     dof = problems.n_values - layout.n_free
     seconds = time.perf_counter() - started
     statistics = {
@@ -213,15 +217,16 @@ def fit_batch(
 
 def _hold_bounds(
     layout: ParameterLayout,
-    model: Model,
     solve,
     problems: Problems,
+    sides,
+    *,
+    model: Model,
     values,
     cost,
     status,
     steps,
     has_data,
-    sides,
     retry_steps: int,
     held_mask: np.ndarray,
     gram: np.ndarray,
@@ -267,7 +272,7 @@ def _batched_params(layout: ParameterLayout, u):
     return jax.vmap(layout.params)(u)
 
 
-def _standard_errors(layout, model, values, problems, cost, status, held_mask, sides, gram):
+def _standard_errors(layout, model, values, problems, *, cost, status, held_mask, sides, gram):
     """(B, P) standard errors from JᵀJ in natural coordinates, scaled by χ²/dof unless the loss is chi2.
 
     ``gram`` (B, P, P) is JᵀJ from the solver (``_final_normal_matrix``);

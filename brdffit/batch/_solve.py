@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from functools import lru_cache, partial
+from typing import NamedTuple
 
 import jax
 import jax.experimental.multihost_utils
@@ -140,6 +141,7 @@ def _solve_on_devices(
     layout: ParameterLayout,
     u0: np.ndarray,
     args,
+    *,
     rtol: float,
     atol: float,
     max_steps: int,
@@ -210,6 +212,18 @@ def no_holds(layout: ParameterLayout, count: int) -> tuple[np.ndarray, np.ndarra
     return np.zeros((count, len(layout.free)), bool), np.zeros((count, len(layout.free)))
 
 
+class BatchSolutions(NamedTuple):
+    """What a batch's solve returns, one row per problem (numpy): the coordinates ``u`` (B, P),
+    optimistix's result indices (0: converged), the steps taken, the costs Σ r², and JᵀJ in natural
+    coordinates (B, P, P; NaN where the solver's Jacobian could not be used)."""
+
+    u: np.ndarray
+    results: np.ndarray
+    steps: np.ndarray
+    cost: np.ndarray
+    gram: np.ndarray
+
+
 def _run(
     layout: ParameterLayout,
     u0: np.ndarray,
@@ -224,7 +238,7 @@ def _run(
     progress=None,
     whole=False,
     compiler_options: tuple = (),
-):
+) -> BatchSolutions:
     """Solve every problem from u0 in blocks of ``block`` (padded to whole chunks); numpy outputs.
 
     ``holds``: (hold, held) arrays (B, n_free) of parameters held at values (see ``_held``).
@@ -253,7 +267,13 @@ def _run(
         u, status, steps, cost, gram = (
             a.reshape(size, *a.shape[2:])
             for a in _solve_on_devices(
-                layout, shaped(u0), tuple(shaped(a) for a in args_all), rtol, atol, max_steps, compiler_options
+                layout,
+                shaped(u0),
+                tuple(shaped(a) for a in args_all),
+                rtol=rtol,
+                atol=atol,
+                max_steps=max_steps,
+                compiler_options=compiler_options,
             )
         )
         count = min(block, total - begin)
@@ -269,7 +289,7 @@ def _run(
         out_gram[done] = gram[:count]
         if progress is not None:
             progress.update(count)
-    return out_u, out_status, out_steps, out_cost, out_gram
+    return BatchSolutions(out_u, out_status, out_steps, out_cost, out_gram)  # pyright: ignore[reportArgumentType]  # set in the first block
 
 
 def _bucket(count: int, chunk: int, block: int, multiple: int = 1, whole: bool = False) -> tuple[int, int]:
@@ -298,7 +318,7 @@ def solve_phased(
     progress=None,
     holds=None,
     **kwargs,
-):
+) -> BatchSolutions:
     """Every problem gets ``first`` steps; only those still running continue, compacted, to ``max_steps``.
 
     A vmapped ``while_loop`` runs as long as its slowest member, and a
@@ -324,7 +344,7 @@ def solve_phased(
         )
         u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more  # pyright: ignore[reportOptionalSubscript]  # set while running
         steps[running] += steps_more
-    return u, result, steps, cost, gram
+    return BatchSolutions(u, result, steps, cost, gram)
 
 
 def near_bounds(layout: ParameterLayout, u: np.ndarray) -> np.ndarray:

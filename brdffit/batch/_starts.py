@@ -72,7 +72,7 @@ def _score_grid(model: Model, logarithmic: bool, shapes, wi, wo, y, factor, offs
     return kd, ks, jnp.where(jnp.isfinite(costs), costs, jnp.inf)
 
 
-def grid_starts(model, layout: ParameterLayout, problems: Problems, fix, limits, count, roughness=(0.02, 1.0)):
+def grid_starts(model, layout: ParameterLayout, problems: Problems, *, fix, limits, count, roughness=(0.02, 1.0)):
     """(best, second) start values (B, P) in model parameter order, by scoring a roughness grid."""
     grid = _shape_grid(model, fix, count, roughness)
     shapes = {name: np.asarray([g[name] for g in grid], float) for name in model.param_names}

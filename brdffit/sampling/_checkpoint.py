@@ -28,7 +28,7 @@ GROUP = "mcmc"  # emcee's default group name
 FINGERPRINT = "brdffit"
 
 
-def fingerprint(model_name: str, names, walkers: int, seed: int, likelihood: str, steps, arrays) -> dict[str, str]:
+def fingerprint(model_name: str, names, *, walkers: int, seed: int, likelihood: str, steps, arrays) -> dict[str, str]:
     """What a checkpoint was sampled for: a resume must match it exactly."""
     digest = hashlib.sha256()
     for array in arrays:

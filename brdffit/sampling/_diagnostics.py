@@ -40,7 +40,7 @@ def split_rhat(chain: np.ndarray, groups: int = 4) -> np.ndarray:
         return np.sqrt(((n - 1) / n * within + between / n) / within)
 
 
-def chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn=False) -> dict[str, Any]:
+def chain_diagnostics(sampler, chain, names, *, walkers, steps, burn, thin, default_burn=False) -> dict[str, Any]:
     """Acceptance, τ, ESS, split R̂ and the verdict; when not converged, the steps to ask for.
 
     The suggestion keeps TAU_MARGIN · 50 τ after burn-in, and with the default

@@ -15,7 +15,7 @@ from ..fitting import FitResult
 from ._diagnostics import QUANTILES
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class Posterior:
     """An immutable posterior sample with its summaries and diagnostics."""
 

@@ -78,7 +78,7 @@ AUTO_BLOCK = 500  # steps="auto": the chain is checked after every block of this
 AUTO_MAX_STEPS = 30_000
 
 
-def _run_until_converged(sampler, state, names, walkers, burn, thin, progress, done=0, commit=None) -> int:
+def _run_until_converged(sampler, state, names, *, walkers, burn, thin, progress, done=0, commit=None) -> int:
     """Run ``sampler`` in blocks of ``AUTO_BLOCK`` until converged with a margin (see ``posterior``); the steps run.
 
     ``done``: steps already in the chain (a resumed checkpoint), ``commit``: called after each block.
@@ -88,7 +88,9 @@ def _run_until_converged(sampler, state, names, walkers, burn, thin, progress, d
         if total and total % AUTO_BLOCK == 0:
             discard = total // 3 if burn is None else burn
             if discard < total:
-                verdict = chain_diagnostics(sampler, sampler.get_chain(), names, walkers, total, discard, thin)
+                verdict = chain_diagnostics(
+                    sampler, sampler.get_chain(), names, walkers=walkers, steps=total, burn=discard, thin=thin
+                )
                 tau = max(verdict["autocorr_time"].values())
                 if verdict["converged"] and total - discard >= TAU_MARGIN * TAU_FACTOR * tau:
                     break
@@ -229,7 +231,15 @@ def posterior(
     if checkpoint is not None:
         from ._checkpoint import Checkpoint, fingerprint
 
-        expected = fingerprint(model.name, names, walkers, seed, likelihood, "auto" if auto else steps, args)
+        expected = fingerprint(
+            model.name,
+            names,
+            walkers=walkers,
+            seed=seed,
+            likelihood=likelihood,
+            steps="auto" if auto else steps,
+            arrays=args,
+        )
         store = Checkpoint(checkpoint, expected, resume=resume, force=overwrite)
     elif resume:
         raise ValueError("resume=True needs the checkpoint to resume")
@@ -242,7 +252,15 @@ def posterior(
     with devices.one_core(pairs_per_call <= devices.ONE_CORE_UP_TO):  # short calls one after another
         if auto:
             steps = _run_until_converged(
-                sampler, state, names, walkers, None if default_burn else burn, thin, progress, done, commit
+                sampler,
+                state,
+                names,
+                walkers=walkers,
+                burn=None if default_burn else burn,
+                thin=thin,
+                progress=progress,
+                done=done,
+                commit=commit,
             )
             burn = steps // 3 if default_burn else burn
         elif store is None:
@@ -254,7 +272,9 @@ def posterior(
                 done += block
                 commit()  # pyright: ignore[reportOptionalCall]  # a store: a commit
     chain, log_probability = sampler.get_chain(), sampler.get_log_prob()
-    diagnostics = chain_diagnostics(sampler, chain, names, walkers, steps, burn, thin, default_burn)
+    diagnostics = chain_diagnostics(
+        sampler, chain, names, walkers=walkers, steps=steps, burn=burn, thin=thin, default_burn=default_burn
+    )
     if store is not None:
         diagnostics["checkpoint"] = str(store.path)
         diagnostics["resumed_at"] = store.resumed_at or None
@@ -268,21 +288,21 @@ def posterior(
     if order:
         prior_text["order"] = f"{order} (same-family lobes labelled smooth to rough)"
     return Posterior(
-        model,
-        names,
-        chain,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
-        log_probability,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
-        burn,
-        thin,
-        likelihood,
-        prior_text,
-        fixed,
-        fit,  # pyright: ignore[reportArgumentType]  # fitted above
-        diagnostics,
-        derived,
-        measurements.source,
-        seed,
-        dict(options or {}),
-        target,
-        mask,
+        model=model,
+        names=names,
+        chain=chain,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
+        log_prob=log_probability,  # pyright: ignore[reportArgumentType]  # emcee's stub: an array
+        burn=burn,
+        thin=thin,
+        likelihood=likelihood,
+        priors=prior_text,
+        fixed=fixed,
+        fit=fit,  # pyright: ignore[reportArgumentType]  # fitted above
+        diagnostics=diagnostics,
+        derived=derived,
+        source=measurements.source,
+        seed=seed,
+        options=dict(options or {}),
+        target=target,
+        mask=mask,
     )

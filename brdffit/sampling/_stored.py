@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 _SPECTRAL = re.compile(r"_\d+(p\d+)?nm$")  # kd_450nm: one channel per wavelength (brdffit/_channels.py)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StoredPosterior:
     """The model of a posterior report folder and its draws after burn-in (``(n, P)``, in ``names`` order)."""
 
@@ -113,5 +113,11 @@ def read_posterior(folder) -> StoredPosterior:
     converged = diagnostics.get("converged")
     validity = diagnostics.get("validity") if isinstance(diagnostics.get("validity"), dict) else None
     return StoredPosterior(
-        folder, model, names, samples, fixed, None if converged is None else bool(converged), validity
+        folder=folder,
+        model=model,
+        names=names,
+        samples=samples,
+        fixed=fixed,
+        converged=None if converged is None else bool(converged),
+        validity=validity,
     )
