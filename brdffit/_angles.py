@@ -10,10 +10,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def unit_vectors(theta, phi) -> np.ndarray:
+    """Unit vectors (sin θ cos φ, sin θ sin φ, cos θ), shape (..., 3), for zenith θ and azimuth φ in radians.
+
+    The numpy twin of ``brdffit.geometry.direction`` (which is JAX, for traced code).
+    """
+    t, p = np.broadcast_arrays(np.asarray(theta, float), np.asarray(phi, float))
+    return np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=-1)
+
+
 def unit_vectors_degrees(theta, phi) -> np.ndarray:
     """Unit vectors (numpy, float64) for angles in degrees; no JAX dispatch."""
-    t, p = np.deg2rad(np.asarray(theta, float)), np.deg2rad(np.asarray(phi, float))
-    return np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=-1)
+    return unit_vectors(np.deg2rad(np.asarray(theta, float)), np.deg2rad(np.asarray(phi, float)))
 
 
 def directions_from_degrees(theta_i, phi_i, theta_o, phi_o):

@@ -10,8 +10,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._numerics import float64
+from ._quadrature import albedo_quadrature
 from ._xla import jit
-from .geometry import direction, directions_from_degrees, reflect
+from .geometry import directions_from_degrees
 from .models import Model, get
 from .models.registry import HORIZON
 
@@ -101,29 +102,16 @@ def _cos_degrees(theta, ndim):
 def directional_albedo(model: Model | str, params: Mapping[str, float], theta_i, n_theta=256, n_phi=128) -> np.ndarray:
     """ρ(ωi) = ∫ f_r(ωi, ωo) cos θo dωo for incidence θi (degrees), φi = 0.
 
-    Quadrature over the half vector h (Gauss–Legendre in θh, uniform in φh):
+    Quadrature over the half vector h (``brdffit._quadrature.albedo_quadrature``:
+    Gauss–Legendre in θh with nodes squared towards 0, uniform in φh):
     ωo = reflect(ωi, h) and dωo = 4 |ωi·h| dω_h, which resolves sharp lobes
     that a grid over ωo would miss.  Returns one value per θi (per channel
     for RGB).
     """
     model, values = _resolve(model, params)
-    theta_i = np.atleast_1d(np.asarray(theta_i, float))
-    nodes, weights = np.polynomial.legendre.leggauss(n_theta)
-    # θh in [0, π/2], nodes squared towards 0 so narrow lobes get points
-    u = 0.5 * (nodes + 1.0)
-    theta_h = 0.5 * np.pi * u**2
-    w_theta = 0.5 * weights * np.pi * u
-    phi_h = (np.arange(n_phi) + 0.5) * 2.0 * np.pi / n_phi
-    th, ph = np.meshgrid(theta_h, phi_h, indexing="ij")
-    dw = (w_theta[:, None] * np.sin(th) * (2.0 * np.pi / n_phi)).ravel()
-    h = direction(th.ravel(), ph.ravel())
     results = []
-    for t in np.deg2rad(theta_i):
-        wi = jnp.broadcast_to(direction(t, 0.0), h.shape)
-        wo = reflect(wi, h)
-        f = _brdf(model, values, wi, wo)
-        jac = 4.0 * jnp.abs(jnp.sum(wi * h, axis=-1)) * jnp.clip(wo[..., 2], 0.0, None)
-        integrand = (jac * dw)[:, None] * f.reshape(f.shape[0], -1)
-        results.append(np.asarray(jnp.sum(integrand, axis=0)))
+    for wi, wo, weight in albedo_quadrature(np.deg2rad(np.asarray(theta_i, float)), n_theta, n_phi):
+        f = _brdf(model, values, np.broadcast_to(wi, wo.shape), wo)
+        results.append(np.asarray(jnp.sum(weight[:, None] * f.reshape(f.shape[0], -1), axis=0)))
     out = np.stack(results)
     return out[:, 0] if model.channels == 1 else out

@@ -60,6 +60,9 @@ from itertools import pairwise
 
 import numpy as np
 
+from ._angles import unit_vectors
+from ._quadrature import gauss_legendre, half_vector_nodes, reflected
+
 __all__ = [
     "CONVERSIONS",
     "Conversion",
@@ -306,9 +309,7 @@ def _graded_rule(scale: float, n_per_panel: int = 48):
         edges.append(edges[-1] + width)
         width *= 1.6
     edges.append(np.pi / 2)
-    x, w = np.polynomial.legendre.leggauss(n_per_panel)
-    nodes = [0.5 * (b - a) * (x + 1) + a for a, b in pairwise(edges)]
-    weights = [0.5 * (b - a) * w for a, b in pairwise(edges)]
+    nodes, weights = zip(*(gauss_legendre(a, b, n_per_panel) for a, b in pairwise(edges)))
     return np.concatenate(nodes), np.concatenate(weights)
 
 
@@ -338,16 +339,11 @@ def _ward_vs_beckmann(sigma: float, theta_i_deg: float = 0.0) -> float:
 
     @float64
     def compute():
-        theta_h, w_theta = _graded_rule(sigma)
-        n_phi = 128
-        phi_h = (np.arange(n_phi) + 0.5) * 2.0 * np.pi / n_phi
-        t, p = np.meshgrid(theta_h, phi_h, indexing="ij")
-        dw = (w_theta[:, None] * np.sin(t) * 2.0 * np.pi / n_phi).ravel()
-        h = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=-1).reshape(-1, 3)
-        wi = np.array([np.sin(np.radians(theta_i_deg)), 0.0, np.cos(np.radians(theta_i_deg))])
-        wo = 2.0 * (h @ wi)[:, None] * h - wi
+        h, dw_h = half_vector_nodes(*_graded_rule(sigma), n_phi=128)
+        wi = unit_vectors(np.radians(theta_i_deg), 0.0)
+        wo, dw_o = reflected(wi, h, dw_h)
         up = wo[:, 2] > 0
-        jac = 4.0 * np.abs(h @ wi) * np.where(up, wo[:, 2], 0.0) * dw
+        jac = dw_o * np.where(up, wo[:, 2], 0.0)
         wo = np.where(up[:, None], wo, np.array([0.0, 0.0, 1.0]))
         a, b = _lobes_jit()(jnp.asarray(np.broadcast_to(wi, wo.shape)), jnp.asarray(wo), sigma)
         a, b = np.where(up, np.asarray(a), 0.0), np.where(up, np.asarray(b), 0.0)

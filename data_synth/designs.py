@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from brdffit._angles import unit_vectors
 from brdffit.geometry import separation_degrees
 
 
@@ -124,7 +125,7 @@ def rusinkiewicz(n_theta_h: int = 45, n_theta_d: int = 45, n_phi_d: int = 90) ->
     theta_d = 90.0 * (np.arange(n_theta_d) + 0.5) / n_theta_d
     phi_d = 180.0 * np.arange(n_phi_d) / n_phi_d
     th, td, pd = (np.deg2rad(a).ravel() for a in np.meshgrid(theta_h, theta_d, phi_d, indexing="ij"))
-    d = np.stack([np.sin(td) * np.cos(pd), np.sin(td) * np.sin(pd), np.cos(td)], axis=-1)
+    d = unit_vectors(td, pd)
     # ωi: d rotated by θh about Y (φh = 0); ωo its mirror about h
     wi = np.stack(
         [np.cos(th) * d[:, 0] + np.sin(th) * d[:, 2], d[:, 1], -np.sin(th) * d[:, 0] + np.cos(th) * d[:, 2]], axis=-1

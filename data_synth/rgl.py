@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from brdffit.io.rgl import _unit, _Warp, u_to_phi, u_to_theta, write_tensor_file
+from brdffit._angles import unit_vectors
+from brdffit.io.rgl import _Warp, u_to_phi, u_to_theta, write_tensor_file
 
 
 def ggx_ndf(m, alpha_x, alpha_y):
@@ -64,7 +65,7 @@ def ggx_fields(
     phi_i = (np.zeros(1) if isotropic else np.linspace(-np.pi, np.pi, 9)) if phi_i is None else np.asarray(phi_i)
     n_phi, n_theta = ndf_size if isotropic else (max(ndf_size[0], 33), ndf_size[1])
     uy, ux = np.meshgrid(np.linspace(0, 1, n_phi), np.linspace(0, 1, n_theta), indexing="ij")
-    w = _unit(u_to_theta(ux), u_to_phi(uy))
+    w = unit_vectors(u_to_theta(ux), u_to_phi(uy))
     ndf = ggx_ndf(w, alpha_x, alpha_y)
     sigma = w[..., 2] * (1.0 + ggx_lambda(w, alpha_x, alpha_y))
     # at grazing incidence σ → the projected length of the slope distribution, σ(θ = 90°) = α(φ)/2
@@ -75,8 +76,8 @@ def ggx_fields(
     vndf = np.zeros((len(phi_i), len(theta_i), height, width))
     for a, phi in enumerate(phi_i):
         for b, theta in enumerate(theta_i):
-            wi = _unit(np.array(theta), np.array(phi))
-            m = _unit(u_to_theta(vx), u_to_phi(vy) + (phi if isotropic else 0.0))
+            wi = unit_vectors(np.array(theta), np.array(phi))
+            m = unit_vectors(u_to_theta(vx), u_to_phi(vy) + (phi if isotropic else 0.0))
             visible = np.maximum(m @ wi, 0.0) * ggx_ndf(m, alpha_x, alpha_y)
             sig = wi[2] * (1.0 + ggx_lambda(wi, alpha_x, alpha_y))
             vndf[a, b] = visible / sig * 2.0 * np.pi**2 * vx * np.sin(u_to_theta(vx))
@@ -89,8 +90,8 @@ def ggx_fields(
     for a, phi in enumerate(phi_i):
         for b, theta in enumerate(theta_i):
             u_m = warp.sample(s, (np.full(len(s), phi), np.full(len(s), theta)))
-            m = _unit(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if isotropic else 0.0))
-            wi = _unit(np.array(theta), np.array(phi))
+            m = unit_vectors(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if isotropic else 0.0))
+            wi = unit_vectors(np.array(theta), np.array(phi))
             wo = 2.0 * (m @ wi)[:, None] * m - wi
             g1 = np.where(wo[:, 2] > 0, 1.0 / (1.0 + ggx_lambda(wo, alpha_x, alpha_y)), 0.0)
             table[a, b] = (g1[:, None] * reflectance).T.reshape(len(reflectance), table_size, table_size)

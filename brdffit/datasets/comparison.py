@@ -60,6 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._angles import unit_vectors
 from .._evaluate import evaluate
 from .._format import value_with_error
 from ..batch import STATUS, BatchResult, Problems, fit_batch, problems_from_arrays
@@ -103,7 +104,7 @@ def spherical_design(n_theta_i=8, n_theta_o=32, n_phi_o=20, theta_max=80.0):
     phi_o = 2.0 * np.pi * np.arange(n_phi_o) / n_phi_o
     ti, to, po = (a.ravel() for a in np.meshgrid(theta_i, theta_o, phi_o, indexing="ij"))
     wi = np.stack([np.sin(ti), np.zeros_like(ti), np.cos(ti)], axis=-1)
-    wo = np.stack([np.sin(to) * np.cos(po), np.sin(to) * np.sin(po), np.cos(to)], axis=-1)
+    wo = unit_vectors(to, po)
     return wi, wo
 
 
@@ -113,7 +114,7 @@ def merl_design(n_theta_h=32, n_theta_d=16, n_phi_d=16, theta_max=80.0):
     theta_d = 0.5 * np.pi * (np.arange(n_theta_d) + 0.5) / n_theta_d
     phi_d = np.pi * (np.arange(n_phi_d) + 0.5) / n_phi_d
     th, td, pd = (a.ravel() for a in np.meshgrid(theta_h, theta_d, phi_d, indexing="ij"))
-    d = np.stack([np.sin(td) * np.cos(pd), np.sin(td) * np.sin(pd), np.cos(td)], axis=-1)
+    d = unit_vectors(td, pd)
     wi = np.stack(
         [np.cos(th) * d[:, 0] + np.sin(th) * d[:, 2], d[:, 1], -np.sin(th) * d[:, 0] + np.cos(th) * d[:, 2]], axis=-1
     )

@@ -23,7 +23,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._angles import unit_vectors, unit_vectors_degrees
 from .._numerics import float64
+from .._quadrature import gauss_legendre, half_vector_nodes, reflected
 from ..fitting._solver import solve_batch, status_name
 from ..geometry import half_vector
 from ..models import Model, beckmann_aniso_lambda, beckmann_aniso_ndf, ggx_aniso_lambda, ggx_aniso_ndf, smith_g2
@@ -232,21 +234,10 @@ class Directions:
     @classmethod
     def from_degrees(cls, theta_i, phi_i, theta_o, phi_o) -> Directions:
         """Given directions (e.g. a measurement design), each with weight 1."""
-        t_i, p_i, t_o, p_o = (
-            np.deg2rad(np.asarray(a, float)) for a in np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o)
-        )
-        wi, wo = _unit(t_i.ravel(), p_i.ravel()), _unit(t_o.ravel(), p_o.ravel())
+        t_i, p_i, t_o, p_o = (np.asarray(a, float).ravel() for a in np.broadcast_arrays(theta_i, phi_i, theta_o, phi_o))
+        wi, wo = unit_vectors_degrees(t_i, p_i), unit_vectors_degrees(t_o, p_o)
         ones = np.ones(len(wi))
         return cls(wi, wo, ones, np.zeros(len(wi), int), ones)
-
-
-def _unit(theta, phi):
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
-
-
-def _gauss(a: float, b: float, n: int):
-    x, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (b - a) * (x + 1.0) + a, 0.5 * (b - a) * w
 
 
 def directions(
@@ -276,25 +267,22 @@ def directions(
     wide = min(max(max(sigmas), narrow), 1.0)
     first = min(2.5 * narrow, 1.0)
     second = min(max(2.5 * wide, 1.6 * first), 1.4)
-    theta_h, w_theta = zip(*(_gauss(a, b, n_theta_h) for a, b in ((0.0, first), (first, second), (second, np.pi / 2))))
-    theta_h, w_theta = np.concatenate(theta_h), np.concatenate(w_theta)
-    phi_h = (np.arange(n_phi) + 0.5) * 2.0 * np.pi / n_phi
-    th, ph = np.meshgrid(theta_h, phi_h, indexing="ij")
-    h = _unit(th.ravel(), ph.ravel())
-    dw_h = (w_theta[:, None] * np.sin(th) * 2.0 * np.pi / n_phi).ravel()
+    panels = ((0.0, first), (first, second), (second, np.pi / 2))
+    theta_h, w_theta = (np.concatenate(part) for part in zip(*(gauss_legendre(a, b, n_theta_h) for a, b in panels)))
+    h, dw_h = half_vector_nodes(theta_h, w_theta, n_phi)
     cos_max = math.cos(math.radians(THETA_MAX))
-    mu, w_mu = _gauss(cos_max, 1.0, n_incident)
+    mu, w_mu = gauss_legendre(cos_max, 1.0, n_incident)
     azimuths = np.arange(4) * np.pi / 4 if anisotropic else np.zeros(1)
     w_phi_i = 2.0 * np.pi / len(azimuths)
     wi_all, wo_all, weight_all, group_all, incident_all = [], [], [], [], []
     group = 0
     for m, wm in zip(mu, w_mu):
         for phi in azimuths:
-            wi = _unit(np.arccos(m), phi)
-            wo = 2.0 * (h @ wi)[:, None] * h - wi
+            wi = unit_vectors(np.arccos(m), phi)
+            wo, dw_o = reflected(wi, h, dw_h)
             up = wo[:, 2] >= cos_max
             # ∫ cos θi dωi ∫ cos θo dωo: μ dμ dφ × cos θo · 4|ωi·h| dω_h
-            weight = np.where(up, m * wm * w_phi_i * wo[:, 2] * 4.0 * np.abs(h @ wi) * dw_h, 0.0)
+            weight = np.where(up, m * wm * w_phi_i * wo[:, 2] * dw_o, 0.0)
             wo = np.where(up[:, None], wo, np.array([0.0, 0.0, 1.0]))
             wi_all.append(np.broadcast_to(wi, wo.shape))
             wo_all.append(wo)

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._angles import unit_vectors
 from ..data import Measurements
 from ._atomic import atomic_write
 from ._text import degrees_from_vectors, fixed, number, read_lines
@@ -109,10 +110,7 @@ def _directions(param_in: str, coordinates: np.ndarray):
         theta_v, theta_l, phi_l = coordinates.T
         phi_v = np.zeros_like(theta_v)
 
-    def unit(theta, phi):
-        return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
-
-    return unit(theta_l, phi_l), unit(theta_v, phi_v)
+    return unit_vectors(theta_l, phi_l), unit_vectors(theta_v, phi_v)
 
 
 def read_alta(path) -> Measurements:

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._angles import half_difference
+from .._angles import half_difference, unit_vectors
 
 N_THETA_H, N_THETA_D, N_PHI_D = 90, 90, 180
 DIMS = (N_THETA_H, N_THETA_D, N_PHI_D)
@@ -94,7 +94,7 @@ def cell_centres():
 def directions_from_half_diff(theta_h, theta_d, phi_d):
     """(ωi, ωo) unit vectors from (θh, θd, φd) in radians with φh = 0 (ωo the mirror of ωi about h)."""
     theta_h, theta_d, phi_d = np.broadcast_arrays(*(np.asarray(a, float) for a in (theta_h, theta_d, phi_d)))
-    d = np.stack([np.sin(theta_d) * np.cos(phi_d), np.sin(theta_d) * np.sin(phi_d), np.cos(theta_d)], axis=-1)
+    d = unit_vectors(theta_d, phi_d)
     ct, st = np.cos(theta_h), np.sin(theta_h)
     wi = np.stack([ct * d[..., 0] + st * d[..., 2], d[..., 1], -st * d[..., 0] + ct * d[..., 2]], axis=-1)
     h = np.stack([st, np.zeros_like(st), ct], axis=-1)

@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._angles import unit_vectors
 from ..data import Measurements
 from ._text import degrees_from_vectors
 from .csv import MeasurementFileError
@@ -277,10 +278,6 @@ def _elevation(w):
     return 2.0 * np.arcsin(np.clip(0.5 * np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2 + (w[:, 2] - 1.0) ** 2), 0.0, 1.0))
 
 
-def _unit(theta, phi):
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
-
-
 @dataclass(frozen=True, eq=False)
 class RglTable:
     """An RGL ``.bsdf`` file, evaluated as Mitsuba's ``measured`` plugin does (module docstring)."""
@@ -400,8 +397,8 @@ class RglTable:
         for a, phi in enumerate(phi_i):
             for b, theta in enumerate(theta_i):
                 u_m = warps["vndf"].sample(s, (np.full(len(s), phi), np.full(len(s), theta)))
-                m = _unit(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if self.isotropic else 0.0))
-                wi = np.broadcast_to(_unit(np.array(theta), np.array(phi)), m.shape)
+                m = unit_vectors(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]) + (phi if self.isotropic else 0.0))
+                wi = np.broadcast_to(unit_vectors(np.array(theta), np.array(phi)), m.shape)
                 wo = 2.0 * np.sum(m * wi, axis=1, keepdims=True) * m - wi
                 keep = wo[:, 2] > 1e-6
                 reflectance = table[a, b].reshape(table.shape[2], -1).T[keep]

@@ -35,8 +35,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .._angles import unit_vectors
 from .._channels import checked_wavelengths
-from .rgl import _unit, _Warp, phi_to_u, theta_to_u, u_to_phi, u_to_theta, write_tensor_file
+from .rgl import _Warp, phi_to_u, theta_to_u, u_to_phi, u_to_theta, write_tensor_file
 
 POWER_ITERATIONS = 200
 _PHI_STEPS = 16  # azimuths at which the retro-reflection is averaged (the material is taken as isotropic)
@@ -85,7 +86,7 @@ def ndf_from_retroreflection(brdf, theta: np.ndarray, u: np.ndarray) -> tuple[np
     retro = np.zeros(len(theta))
     for k, t in enumerate(theta):
         phi = np.linspace(0.0, 2.0 * np.pi, _PHI_STEPS, endpoint=False)
-        w = _unit(np.full(_PHI_STEPS, t), phi)
+        w = unit_vectors(np.full(_PHI_STEPS, t), phi)
         retro[k] = np.nanmean(_channels(brdf(w, w)).mean(axis=1)) if w[0, 2] > 1e-6 else np.nan
     retro = np.nan_to_num(retro, nan=0.0)
     retro[-1] = retro[-2] if retro[-1] <= 0 else retro[-1]  # grazing: no value at 90°, use its neighbour's
@@ -134,11 +135,11 @@ def rgl_fields(
     weights = _theta_weights(u)
     height, width = vndf_size
     vy, vx = np.meshgrid(np.linspace(0, 1, height), np.linspace(0, 1, width), indexing="ij")
-    m_grid = _unit(u_to_theta(vx), u_to_phi(vy))
+    m_grid = unit_vectors(u_to_theta(vx), u_to_phi(vy))
     d_grid = ndf_warp.eval(np.stack([vx.ravel(), vy.ravel()], axis=-1)).reshape(vx.shape)
     vndf = np.zeros((1, len(theta_i), height, width))
     for b, t in enumerate(theta_i):
-        wi = _unit(np.array(t), np.array(0.0))
+        wi = unit_vectors(np.array(t), np.array(0.0))
         sigma_i = float(projected_cosine(t, theta) @ (weights * d))
         vndf[0, b] = np.maximum(m_grid @ wi, 0.0) * d_grid / sigma_i * 2.0 * np.pi**2 * vx * np.sin(u_to_theta(vx))
     warp = _Warp(vndf.astype(np.float32), (phi_i.astype(np.float32), theta_i.astype(np.float32)))
@@ -148,8 +149,8 @@ def rgl_fields(
     tables = []
     for t in theta_i:
         u_m = warp.sample(s, (np.zeros(len(s)), np.full(len(s), t)))
-        m = _unit(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]))
-        wi = np.broadcast_to(_unit(np.array(t), np.array(0.0)), m.shape)
+        m = unit_vectors(u_to_theta(u_m[:, 0]), u_to_phi(u_m[:, 1]))
+        wi = np.broadcast_to(unit_vectors(np.array(t), np.array(0.0)), m.shape)
         wo = 2.0 * np.sum(m * wi, axis=1, keepdims=True) * m - wi
         above = wo[:, 2] > 1e-9
         f = np.zeros((len(s), 1))

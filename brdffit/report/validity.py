@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from .._quadrature import albedo_quadrature
+
 INCIDENCES = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 85.0)  # degrees
 PAIRS = 4096  # direction pairs for reciprocity and positivity
 ALBEDO_LIMIT = 1.0
@@ -119,22 +121,11 @@ def validity_text(validity: Mapping[str, Any]) -> str:
 def _albedo_nodes(theta_i, n_theta: int = 256, n_phi: int = 128):
     """Per incidence θi (degrees, φi = 0): the outgoing (θo, φo), in degrees, of the albedo quadrature and weights.
 
-    The quadrature of ``brdffit.directional_albedo``: Gauss–Legendre in θh with nodes squared towards 0,
-    uniform in φh; ωo = reflect(ωi, h), dωo = 4 |ωi·h| dω_h, so ρ(θi) = Σ weight · f_r.
+    The quadrature of ``brdffit.directional_albedo`` (``brdffit._quadrature.albedo_quadrature``):
+    ρ(θi) = Σ weight · f_r, with weight 0 below the horizon.
     """
-    nodes, weights = np.polynomial.legendre.leggauss(n_theta)
-    u = 0.5 * (nodes + 1.0)
-    theta_h, w_theta = 0.5 * np.pi * u**2, 0.5 * weights * np.pi * u
-    phi_h = (np.arange(n_phi) + 0.5) * 2.0 * np.pi / n_phi
-    th, ph = (a.ravel() for a in np.meshgrid(theta_h, phi_h, indexing="ij"))
-    dw = np.repeat(w_theta, n_phi) * np.sin(th) * (2.0 * np.pi / n_phi)
-    h = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1)
     out = []
-    for t in np.radians(np.asarray(theta_i, float)):
-        wi = np.array([np.sin(t), 0.0, np.cos(t)])
-        cos_ih = h @ wi
-        wo = 2.0 * cos_ih[:, None] * h - wi
-        weight = 4.0 * np.abs(cos_ih) * np.clip(wo[:, 2], 0.0, None) * dw
+    for _, wo, weight in albedo_quadrature(np.radians(np.asarray(theta_i, float)), n_theta, n_phi):
         theta_o = np.degrees(np.arccos(np.clip(wo[:, 2], 0.0, 1.0)))  # below the horizon: weight 0
         phi_o = np.mod(np.degrees(np.arctan2(wo[:, 1], wo[:, 0])), 360.0)
         out.append((theta_o, phi_o, weight))
