@@ -29,27 +29,40 @@ from typing import Any
 CPU_COMPILER_OPTIONS: dict[str, Any] = {"xla_cpu_use_fusion_emitters": False}
 
 
-@lru_cache(maxsize=1)
-def cpu_compiler_options() -> dict[str, Any] | None:
-    """``CPU_COMPILER_OPTIONS`` on a CPU backend whose XLA accepts them; ``None`` otherwise."""
+def accepted_on_cpu(options: dict[str, Any], remember_as: str | None = None) -> bool:
+    """Whether the backend is a CPU whose XLA compiles a program with ``options``.
+
+    XLA refuses an option it does not know (a flag renamed or removed in another jaxlib) only when
+    it compiles, so the probe compiles ``x + 1`` with them.  A probe costs a compilation: with
+    ``remember_as`` the CLI's folder keeps its outcome for this jax and jaxlib
+    (``brdffit._caches.remember``), and a later process reads it instead.
+    """
     import jax
     import numpy as np
 
     from . import _caches
 
-    if os.environ.get("BRDFFIT_XLA_DEFAULTS", "") not in ("", "0") or jax.default_backend() != "cpu":
-        return None
-    # the probe compiles a program: the CLI remembers its outcome for this jax and jaxlib
-    known = _caches.remembered("xla-cpu-options")
+    if jax.default_backend() != "cpu":
+        return False
+    known = _caches.remembered(remember_as) if remember_as else None
     if known in ("accepted", "refused"):
-        return dict(CPU_COMPILER_OPTIONS) if known == "accepted" else None
+        return known == "accepted"
     try:
-        jax.jit(lambda x: x + 1.0, compiler_options=CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()
+        jax.jit(lambda x: x + 1.0, compiler_options=options).lower(np.zeros(1)).compile()
+        accepted = True
     except Exception:  # noqa: BLE001 — an XLA without the option: compile as usual
-        _caches.remember("xla-cpu-options", "refused")
+        accepted = False
+    if remember_as:
+        _caches.remember(remember_as, "accepted" if accepted else "refused")
+    return accepted
+
+
+@lru_cache(maxsize=1)
+def cpu_compiler_options() -> dict[str, Any] | None:
+    """``CPU_COMPILER_OPTIONS`` on a CPU backend whose XLA accepts them; ``None`` otherwise."""
+    if os.environ.get("BRDFFIT_XLA_DEFAULTS", "") not in ("", "0"):
         return None
-    _caches.remember("xla-cpu-options", "accepted")
-    return dict(CPU_COMPILER_OPTIONS)
+    return dict(CPU_COMPILER_OPTIONS) if accepted_on_cpu(CPU_COMPILER_OPTIONS, "xla-cpu-options") else None
 
 
 class _Jit:

@@ -13,6 +13,7 @@ from jax.sharding import NamedSharding, PartitionSpec
 
 from .. import devices
 from .._choices import LIKELIHOODS  # noqa: F401 — JAX-free, so the CLI lists them without JAX
+from .._xla import accepted_on_cpu
 from ..data import Measurements
 from ..fitting._layout import Layout
 from ..fitting._residuals import prepare, residual_vector
@@ -109,13 +110,7 @@ _CPU_COMPILER_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": ""}
 @lru_cache(maxsize=1)
 def _compiler_options() -> dict[str, str]:
     """``_CPU_COMPILER_OPTIONS`` on a CPU backend whose XLA knows them; otherwise none."""
-    if jax.default_backend() != "cpu":
-        return {}
-    try:
-        jax.jit(lambda x: x + 1.0, compiler_options=_CPU_COMPILER_OPTIONS).lower(np.zeros(1)).compile()
-    except Exception:  # noqa: BLE001 — an XLA without the option: compile as usual
-        return {}
-    return dict(_CPU_COMPILER_OPTIONS)
+    return dict(_CPU_COMPILER_OPTIONS) if accepted_on_cpu(_CPU_COMPILER_OPTIONS) else {}
 
 
 # On a CPU a second device does not pay for a call this short: one device with every thread on one
