@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -107,3 +109,39 @@ def to_unbounded(kind: str, p: float, lower: float, upper: float, margin: float 
         x = (math.log(p) - math.log(lower)) / (math.log(upper) - math.log(lower)) if p > 0 else 0.0
     x = min(max(x, margin), 1.0 - margin)
     return math.log(x) - math.log1p(-x)
+
+
+# -- near a bound -------------------------------------------------------------------
+#
+# A coordinate that runs off towards ±∞ is a parameter pressed against its bound (kd → 0 for a
+# metal): the fits hold it there and give it no standard error.  "Near" is u beyond ±BOUND_U = 9,
+# e⁻⁹ ≈ 1.2e-4, which for each transform is
+#   log          p = eᵘ                       p < 1.2e-4
+#   shifted_log  p = lo + eᵘ                  p − lo < 1.2e-4
+#   logit        p ≈ lo + (hi − lo)·eᵘ        p − lo < 1.2e-4 · min(hi − lo, 1): the lower threshold is
+#                                             −9 − ln max(hi − lo, 1), set in p, because over a wide
+#                                             range (an exponent n in [0, 10⁶]) u = −9 is n = 123,
+#                                             nowhere near 0; at the upper bound hi − p < 1.2e-4 · (hi − lo)
+#   log_logit    p ≈ lo·(1 + ln(hi/lo)·eᵘ)    p − lo < 1.2e-4 · lo·ln(hi/lo) (σ in [1e-3, 2]: 9.4e-7),
+#                                             and hi − p < 1.2e-4 · hi·ln(hi/lo)
+#   identity     never.
+# Why 9: there the slope dp/du is 1.2e-4 of the scale, so a step of LM moves p by little and the
+# coordinate drifts instead of settling.  The batched solver (BATCH_RTOL = 1e-7,
+# brdffit/batch/_solve.py) stops such a coordinate between u ≈ −9 and −14 (a metal's kd in
+# tests/unit/test_batch.py), a single fit's runs further; a larger threshold would miss the first.
+BOUND_U = 9.0
+
+
+def near_bound(kind: str, u, lower: float, upper: float) -> np.ndarray:
+    """−1 where the unbounded coordinate u is near the lower bound, +1 near the upper, 0 inside (elementwise).
+
+    ``kind`` is the transform (``transform_for``) and (``lower``, ``upper``) its bounds; the rule and
+    its threshold ``BOUND_U`` are explained above.
+    """
+    u = np.asarray(u, float)
+    if kind in ("logit", "log_logit"):
+        low = -BOUND_U - (math.log(max(upper - lower, 1.0)) if kind == "logit" else 0.0)
+        return np.where(u < low, -1, np.where(u > BOUND_U, 1, 0))
+    if kind in ("log", "shifted_log"):
+        return np.where(u < -BOUND_U, -1, 0)
+    return np.zeros(u.shape, int)

@@ -19,6 +19,7 @@ from .._compat import result_index
 from .._xla import cpu_compiler_options
 from ..fitting._layout import Layout, residual_function, residuals_at
 from ..fitting._lm import levenberg_marquardt
+from ..params import near_bound
 from ._problems import Problems
 from ._sharding import over_devices
 
@@ -35,10 +36,6 @@ DEFAULT_BLOCK = 16384
 # much slower with them: above this size XLA's defaults, as before, since there the run dominates.
 COMPILE_FOR = ("auto", "compile", "run")
 QUICK_COMPILE_UP_TO = 4_096
-# A problem that did not converge with a coordinate past these (a value within ~1e-4 of the
-# span from its bound) is solved again with that parameter held at the bound; the held
-# solution is kept only if its cost is no worse.
-BOUND_U = 9.0
 
 
 def _held(params: dict, layout: Layout, hold, held) -> dict:
@@ -305,15 +302,12 @@ def solve_phased(
 
 
 def near_bounds(layout: Layout, u: np.ndarray) -> np.ndarray:
-    """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper."""
+    """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper (``brdffit.params.near_bound``).
+
+    A problem that did not converge with a coordinate near a bound is solved again with that
+    parameter held at the bound; the held solution is kept only if its cost is no worse.
+    """
     side = np.zeros((u.shape[0], len(layout.free)), int)
     for k, (_, kind, lower, upper) in enumerate(layout.free):
-        if kind in ("logit", "log_logit"):
-            # p = lower + (upper − lower)·sigmoid(u) ≈ lower + (upper − lower)·eᵘ near the lower bound: over a
-            # wide range (an exponent n in [0, 10⁶]) u = −9 is still n = 123, so the threshold is set in p:
-            # p − lower < e⁻⁹ · min(upper − lower, 1)
-            low = -BOUND_U - (math.log(max(upper - lower, 1.0)) if kind == "logit" else 0.0)
-            side[:, k] = np.where(u[:, k] < low, -1, np.where(u[:, k] > BOUND_U, 1, 0))
-        elif kind in ("log", "shifted_log"):
-            side[:, k] = np.where(u[:, k] < -BOUND_U, -1, 0)
+        side[:, k] = near_bound(kind, u[:, k], lower, upper)
     return side

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from .. import params
 from ..data import Measurements
 from ..models import Model
 
@@ -73,9 +73,7 @@ def check_data(measurements: Measurements, used: np.ndarray, n_free: int, theta_
         )
 
 
-def near_bound(kind: str, u: float) -> str | None:
-    if kind in ("logit", "log_logit"):
-        return "lower" if u < -14.0 else "upper" if u > 14.0 else None
-    if kind in ("log", "shifted_log"):
-        return "lower" if u < math.log(1e-8) else None
-    return None
+def near_bound(kind: str, u: float, lower: float, upper: float) -> str | None:
+    """``"lower"``, ``"upper"`` or ``None``: where the coordinate u stands (``brdffit.params.near_bound``'s rule)."""
+    side = int(params.near_bound(kind, u, lower, upper))
+    return "lower" if side < 0 else "upper" if side > 0 else None

@@ -158,7 +158,7 @@ def fit_model(
         # bound (kd → 0 for a metal).  Hold it exactly there and solve for the rest.
         values = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_final)).items()}
         for (name, kind, lower, upper), u in zip(layout.free, u_final):
-            side = near_bound(kind, float(u))
+            side = near_bound(kind, float(u), lower, upper)
             if side:
                 pinned[name] = side
                 values[name] = lower if side == "lower" else upper
@@ -246,8 +246,8 @@ def _summarise(
         params = evaluated[0]
     fixed_names = tuple(name for name, _ in layout.fixed if name not in pinned)
     at_bound = dict(pinned)
-    for index, (name, kind, _, _) in enumerate(layout.free):
-        side = near_bound(kind, float(u_best[index]))
+    for index, (name, kind, lower, upper) in enumerate(layout.free):
+        side = near_bound(kind, float(u_best[index]), lower, upper)
         if side:
             at_bound[name] = side
     if layout.weights_free:
