@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from brdffit.io.rgl import Marginal2D, u_to_phi, u_to_theta, unit_vectors, write_tensor_file
+from brdffit._angles import unit_vectors
+from brdffit.io.rgl import Marginal2D, u_to_phi, u_to_theta, write_tensor_file
 
 
 def ggx_ndf(m, alpha_x, alpha_y):

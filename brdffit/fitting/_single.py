@@ -157,7 +157,7 @@ def fit_model(
         # bound (kd → 0 for a metal).  Hold it exactly there and solve for the rest.
         values = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_final)).items()}
         for parameter, u in zip(layout.free, u_final):
-            side = near_bound(parameter.transform, float(u))
+            side = near_bound(parameter.transform, float(u), parameter.lower, parameter.upper)
             if side:
                 pinned[parameter.name] = side
                 values[parameter.name] = parameter.lower if side == "lower" else parameter.upper
@@ -314,7 +314,7 @@ def _at_bounds(layout: ParameterLayout, u, params: Mapping[str, float], pinned: 
     coordinates that ran off towards one, and a mixture's weights below 1e-6."""
     at_bound = dict(pinned)
     for index, parameter in enumerate(layout.free):
-        side = near_bound(parameter.transform, float(u[index]))
+        side = near_bound(parameter.transform, float(u[index]), parameter.lower, parameter.upper)
         if side:
             at_bound[parameter.name] = side
     if layout.weights_free:

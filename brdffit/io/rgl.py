@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
+from .._angles import unit_vectors
 from ..data import Measurements
 from ._text import degrees_from_vectors
 from .csv import MeasurementFileError
@@ -276,11 +277,6 @@ def u_to_phi(u):
 def _elevation(w):
     """θ of unit vectors, robustly near the pole (Mitsuba's ``elevation``)."""
     return 2.0 * np.arcsin(np.clip(0.5 * np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2 + (w[:, 2] - 1.0) ** 2), 0.0, 1.0))
-
-
-def unit_vectors(theta, phi):
-    """Unit vectors (sin θ cos φ, sin θ sin φ, cos θ) for zenith θ and azimuth φ in radians (numpy), on a last axis."""
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)

@@ -35,8 +35,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .._angles import unit_vectors
 from .._channels import checked_wavelengths
-from .rgl import Marginal2D, phi_to_u, theta_to_u, u_to_phi, u_to_theta, unit_vectors, write_tensor_file
+from .rgl import Marginal2D, phi_to_u, theta_to_u, u_to_phi, u_to_theta, write_tensor_file
 
 POWER_ITERATIONS = 200
 _PHI_STEPS = 16  # azimuths at which the retro-reflection is averaged (the material is taken as isotropic)
