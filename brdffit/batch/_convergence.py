@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fitting import Layout, edm_from_normal_equations, step_limit_indices, within_edm_tolerance
+from ..fitting import ParameterLayout, edm_from_normal_equations, step_limit_indices, within_edm_tolerance
 from ._problems import Problems
 from ._result import NOT_CONVERGED
-from ._sharding import over_devices
-from ._solve import DEFAULT_BLOCK, normal_equations_function
+from ._solve import normal_equations_at
 
 
 def stopped_at_step_limit(result: np.ndarray) -> np.ndarray:
@@ -22,7 +21,7 @@ def stopped_at_step_limit(result: np.ndarray) -> np.ndarray:
 
 
 def accept_by_edm(
-    layout: Layout,
+    layout: ParameterLayout,
     problems: Problems,
     values: np.ndarray,
     cost: np.ndarray,
@@ -45,26 +44,9 @@ def accept_by_edm(
     tested = stopped[(status[stopped] == NOT_CONVERGED) & np.isfinite(cost[stopped]) & (dof > 0) & inside]
     if not tested.size or not layout.n_free:
         return 0
-    gram, gradient = _normal_equations(layout, values[tested], problems.take(tested))
+    gram, gradient = normal_equations_at(layout, values[tested], problems.take(tested), with_gradient=True)
     dof = problems.n_values[tested] - layout.n_free
     scale = cost[tested] / dof if problems.loss != "chi2" else np.ones(len(tested))
     accepted = tested[within_edm_tolerance(edm_from_normal_equations(gram, gradient, scale))]
     status[accepted] = accepted_as
     return len(accepted)
-
-
-def _normal_equations(layout: Layout, values: np.ndarray, problems: Problems) -> tuple[np.ndarray, np.ndarray]:
-    """(JᵀJ (B, P, P), Jᵀr (B, P)) in natural coordinates at parameter rows ``values``, in blocks."""
-    names = layout.model.param_names
-    coordinates = [name for name, *_ in layout.free]
-    coordinates += [f"w_{k}" for k in range(layout.n_lobes - 1)] if layout.weights_free else []
-    q = values[:, [names.index(name) for name in coordinates]]
-    grams, gradients = [], []
-    for begin in range(0, len(problems), DEFAULT_BLOCK):
-        part = problems.take(slice(begin, begin + DEFAULT_BLOCK))
-        gram, gradient = over_devices(
-            normal_equations_function(layout), q[begin : begin + DEFAULT_BLOCK], tuple(part.as_args())
-        )
-        grams.append(np.asarray(gram))
-        gradients.append(np.asarray(gradient))
-    return np.concatenate(grams), np.concatenate(gradients)

@@ -18,14 +18,12 @@ from ..models import Model, get
 from ._convergence import accept_by_edm, stopped_at_step_limit
 from ._problems import Problems, problems_from_measurements
 from ._result import AT_BOUND, CONVERGED, NO_DATA, NOT_CONVERGED, RETRIED, BatchResult
-from ._sharding import over_devices
 from ._solve import (
     BATCH_ATOL,
     BATCH_RTOL,
     DEFAULT_BLOCK,
     DEFAULT_CHUNK,
-    near_bounds,
-    normal_matrix_function,
+    normal_equations_at,
     program_options,
     solve_phased,
 )
@@ -140,7 +138,7 @@ def fit_batch(
     # stragglers: a bound held where a coordinate ran off to it, else another start and more steps,
     # then a bound held again for those the retry drove to one
     held_mask = np.zeros((len(problems), len(layout.free)), bool)
-    sides = near_bounds(layout, u)
+    sides = layout.bound_sides(u)
     values = _values_in_model_order(layout, u)
     hold = partial(
         _hold_bounds,
@@ -171,7 +169,7 @@ def fit_batch(
         pick = retry[better]
         u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]  # pyright: ignore[reportOptionalSubscript]  # set with a retry
         values[pick] = _values_in_model_order(layout, u_retry[better])
-        sides[pick] = near_bounds(layout, u_retry[better])
+        sides[pick] = layout.bound_sides(u_retry[better])
         status[pick] = np.where(result_retry[better] == 0, RETRIED, NOT_CONVERGED)
         converged_by_edm += by_edm(stopped=pick[stopped_at_step_limit(result_retry[better])], accepted_as=RETRIED)
         steps[retry] += steps_retry
@@ -245,7 +243,7 @@ def _hold_bounds(
     ).reshape(hold.shape)
     held = np.where(hold, bound, 0.0)
     start = values[stuck].copy()
-    columns = [model.param_names.index(name) for name, *_ in layout.free]
+    columns = [model.param_names.index(name) for name in layout.free_names]
     start[:, columns] = np.where(hold, held, start[:, columns])
     u_p, result_p, steps_p, cost_p, gram_p = solve(
         layout, unbounded_rows(layout, start), problems.take(stuck), max_steps=int(retry_steps), holds=(hold, held)
@@ -290,7 +288,9 @@ def _standard_errors(layout, model, values, problems, *, cost, status, held_mask
     jtj = gram[members]
     again = np.flatnonzero(~np.all(np.isfinite(jtj), axis=(1, 2)))
     if again.size:
-        jtj[again] = _batched_normal_matrix(layout, values[members[again]], problems.take(members[again]))
+        jtj[again] = normal_equations_at(
+            layout, values[members[again]], problems.take(members[again]), with_gradient=False
+        )
     size = jtj.shape[1]
     held = np.zeros((len(members), size), bool)
     held[:, : len(layout.free)] = held_mask[members]
@@ -306,35 +306,17 @@ def _standard_errors(layout, model, values, problems, *, cost, status, held_mask
     scale = cost[members] / dof if problems.loss != "chi2" else np.ones(len(members))
     variance = np.diagonal(covariance, axis1=1, axis2=2) * scale[:, None]
     variance = np.where(undetermined, np.nan, variance)
-    coordinates = [name for name, *_ in layout.free]
-    for k, name in enumerate(coordinates):
+    for k, name in enumerate(layout.coordinate_names):
         stderr[members, names.index(name)] = np.sqrt(np.clip(variance[:, k], 0.0, None))
     if layout.weights_free:
-        k0 = len(coordinates)
-        for k in range(layout.n_lobes - 1):
-            stderr[members, names.index(f"w_{k}")] = np.sqrt(np.clip(variance[:, k0 + k], 0.0, None))
+        k0 = len(layout.free)
         block = covariance[:, k0:, k0:] * scale[:, None, None]
         last = np.sqrt(np.clip(np.sum(block, axis=(1, 2)), 0.0, None))
-        stderr[members, names.index(f"w_{layout.n_lobes - 1}")] = last
+        stderr[members, names.index(layout.model.weight_names[-1])] = last
     # a coordinate that ran off to its bound has no standard error (as in brdffit.fit)
-    for k, (name, *_) in enumerate(layout.free):
+    for k, name in enumerate(layout.free_names):
         stderr[sides[:, k] != 0, names.index(name)] = np.nan
     return stderr
-
-
-def _batched_normal_matrix(layout: ParameterLayout, values: np.ndarray, problems: Problems) -> np.ndarray:
-    """JᵀJ (B, P, P) in natural coordinates at parameter rows ``values``, in blocks so memory stays bounded."""
-    names = layout.model.param_names
-    coordinates = [name for name, *_ in layout.free]
-    coordinates += [f"w_{k}" for k in range(layout.n_lobes - 1)] if layout.weights_free else []
-    q = values[:, [names.index(name) for name in coordinates]]
-    out = []
-    for begin in range(0, len(problems), DEFAULT_BLOCK):
-        part = problems.take(slice(begin, begin + DEFAULT_BLOCK))
-        out.append(
-            over_devices(normal_matrix_function(layout), q[begin : begin + DEFAULT_BLOCK], tuple(part.as_args()))
-        )
-    return np.concatenate(out)
 
 
 def _progress_bar(total: int, description: str):

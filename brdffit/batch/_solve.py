@@ -19,7 +19,6 @@ from .._choices import DEFAULT_CHUNK  # noqa: F401 — JAX-free, for the CLI's d
 from .._compat import final_jacobian, result_index
 from .._xla import cpu_compiler_options
 from ..fitting import ParameterLayout, levenberg_marquardt, residual_function, residuals_at
-from ..params import near_bound
 from ._problems import Problems
 from ._sharding import over_devices
 
@@ -123,7 +122,7 @@ def _final_normal_matrix(layout: ParameterLayout, solution):
     ∂r/∂q = ∂r/∂u · diag(1 / (dq_k/du_k)).  Where that is not finite (a
     coordinate saturated at a bound), and for mixtures (whose weights mix
     coordinates), it is NaN: ``_standard_errors`` then evaluates J
-    afresh (``_batched_normal_matrix``).
+    afresh (``normal_equations_at``).
     """
     size = len(layout.free) + (layout.n_lobes - 1 if layout.weights_free else 0)
     if layout.weights_free:
@@ -172,37 +171,46 @@ def _chunk_solver(layout: ParameterLayout, rtol: float, atol: float, max_steps: 
 
 @lru_cache(maxsize=64)
 def normal_matrix_function(layout: ParameterLayout):
-    return partial(_normal_matrices, layout)
-
-
-@partial(jax.jit, static_argnums=0)
-def _normal_matrices(layout: ParameterLayout, q, args):
-    """JᵀJ of the residuals in natural coordinates q (the parameters themselves), vmapped over problems."""
-    natural = replace(layout, natural=True)
-
-    def one(q_one, problem):
-        jac = jax.jacfwd(residual_function(natural))(q_one, problem)
-        return jac.T @ jac
-
-    return jax.vmap(one)(q, args)
+    """JᵀJ (B, P, P) in natural coordinates, per problem (``_normal_equations``); one object per layout."""
+    return partial(_normal_equations, layout, False)
 
 
 @lru_cache(maxsize=64)
 def normal_equations_function(layout: ParameterLayout):
-    return partial(_normal_equations, layout)
+    """(JᵀJ, Jᵀr) in natural coordinates, per problem: what the EDM test needs; one object per layout."""
+    return partial(_normal_equations, layout, True)
 
 
-@partial(jax.jit, static_argnums=0)
-def _normal_equations(layout: ParameterLayout, q, args):
-    """(JᵀJ, Jᵀr) of the residuals in natural coordinates q, vmapped over problems: what the EDM test needs."""
-    natural = replace(layout, natural=True)
-    residuals = residual_function(natural)
+@partial(jax.jit, static_argnums=(0, 1))
+def _normal_equations(layout: ParameterLayout, with_gradient: bool, q, args):
+    """JᵀJ of the residuals in natural coordinates q (the parameters themselves), and with
+    ``with_gradient`` also Jᵀr, vmapped over problems."""
+    residuals = residual_function(replace(layout, natural=True))
 
     def one(q_one, problem):
         jac = jax.jacfwd(residuals)(q_one, problem)
-        return jac.T @ jac, jac.T @ residuals(q_one, problem)
+        return (jac.T @ jac, jac.T @ residuals(q_one, problem)) if with_gradient else jac.T @ jac
 
     return jax.vmap(one)(q, args)
+
+
+def normal_equations_at(layout: ParameterLayout, values: np.ndarray, problems: Problems, *, with_gradient: bool):
+    """JᵀJ (B, P, P), and with ``with_gradient`` also Jᵀr (B, P), in natural coordinates at the parameter
+    rows ``values`` (model order), over every device in blocks of ``DEFAULT_BLOCK``, so memory stays bounded."""
+    names = layout.model.param_names
+    q = values[:, [names.index(name) for name in layout.coordinate_names]]
+    function = normal_equations_function(layout) if with_gradient else normal_matrix_function(layout)
+    parts = [
+        over_devices(
+            function,
+            q[begin : begin + DEFAULT_BLOCK],
+            tuple(problems.take(slice(begin, begin + DEFAULT_BLOCK)).as_args()),
+        )
+        for begin in range(0, len(problems), DEFAULT_BLOCK)
+    ]
+    if with_gradient:
+        return tuple(np.concatenate([np.asarray(part[k]) for part in parts]) for k in range(2))
+    return np.concatenate([np.asarray(part) for part in parts])
 
 
 def no_holds(layout: ParameterLayout, count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -342,15 +350,3 @@ def solve_phased(
         u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more  # pyright: ignore[reportOptionalSubscript]  # set while running
         steps[running] += steps_more
     return BatchSolutions(u, result, steps, cost, gram)
-
-
-def near_bounds(layout: ParameterLayout, u: np.ndarray) -> np.ndarray:
-    """(B, n_free) int: 0 inside, −1 near the lower bound, +1 near the upper (``brdffit.params.near_bound``).
-
-    A problem that did not converge with a coordinate near a bound is solved again with that
-    parameter held at the bound; the held solution is kept only if its cost is no worse.
-    """
-    side = np.zeros((u.shape[0], len(layout.free)), int)
-    for k, (_, kind, lower, upper) in enumerate(layout.free):
-        side[:, k] = near_bound(kind, u[:, k], lower, upper)
-    return side

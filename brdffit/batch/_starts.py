@@ -110,7 +110,7 @@ def unbounded_rows(layout: ParameterLayout, values: np.ndarray) -> np.ndarray:
             else _fast_unbounded(kind, column, lower, upper)
         )
     if layout.weights_free:
-        weights = np.maximum(np.stack([values[:, names.index(f"w_{k}")] for k in range(layout.n_lobes)], 1), 1e-12)
+        weights = np.maximum(np.stack([values[:, names.index(name)] for name in layout.model.weight_names], 1), 1e-12)
         columns += list(np.log(weights[:, 1:] / weights[:, :1]).T)
     return np.stack(columns, axis=1) if columns else np.zeros((len(values), 0))
 

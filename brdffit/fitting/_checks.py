@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import params
 from ..data import Measurements
 from ..models import Model
 
@@ -71,9 +70,3 @@ def check_data(measurements: Measurements, used: np.ndarray, n_free: int, theta_
             f"{where}: no specular samples: the smallest half-angle θh is {closest:.1f}° "
             f"(> {MIN_SPECULAR_ANGLE:g}°), so no specular lobe can be fitted"
         )
-
-
-def near_bound(kind: str, u: float, lower: float, upper: float) -> str | None:
-    """``"lower"``, ``"upper"`` or ``None``: where the coordinate u stands (``brdffit.params.near_bound``'s rule)."""
-    side = int(params.near_bound(kind, u, lower, upper))
-    return "lower" if side < 0 else "upper" if side > 0 else None

@@ -23,7 +23,7 @@ import numpy as np
 
 from .._xla import jit
 from ..models import Model
-from ..params import to_bounded, to_unbounded, transform_for
+from ..params import near_bound, to_bounded, to_unbounded, transform_for
 from ._checks import bounds_for, check_names
 from ._residuals import residual_vector
 
@@ -98,6 +98,13 @@ class ParameterLayout:
             for k, name in enumerate(self.model.weight_names):
                 out[name] = weights[k]
         return out
+
+    def bound_sides(self, u) -> np.ndarray:
+        """(..., len(free)) int for coordinates u (..., ≥ len(free)): −1 where a free parameter's coordinate
+        is near its lower bound, +1 near its upper, 0 inside (the one rule, ``brdffit.params.near_bound``)."""
+        u = np.asarray(u, float)
+        sides = [near_bound(p.transform, u[..., k], p.lower, p.upper) for k, p in enumerate(self.free)]
+        return np.stack(sides, axis=-1) if sides else np.zeros((*u.shape[:-1], 0), int)
 
     def held(self, values: Mapping[str, float], *, natural: bool | None = None) -> ParameterLayout:
         """This layout with the parameters in ``values`` held fixed at those values.

@@ -25,7 +25,7 @@ from .._numerics import float64
 from .._xla import call_stored, jit
 from ..data import Measurements
 from ..models import Model, get
-from ._checks import bounds_for, check_channels, check_data, check_names, near_bound
+from ._checks import bounds_for, check_channels, check_data, check_names
 from ._convergence import EDM_TOLERANCE, edm_from_jacobian, stopped_at_step_limit, within_edm_tolerance
 from ._layout import (
     ParameterLayout,
@@ -156,11 +156,10 @@ def fit_model(
         # An active bound: a coordinate running off to ±∞ is a parameter pressed against its
         # bound (kd → 0 for a metal).  Hold it exactly there and solve for the rest.
         values = {k: float(v) for k, v in params_at(layout, jnp.asarray(u_final)).items()}
-        for parameter, u in zip(layout.free, u_final):
-            side = near_bound(parameter.transform, float(u), parameter.lower, parameter.upper)
+        for parameter, side in zip(layout.free, layout.bound_sides(u_final)):
             if side:
-                pinned[parameter.name] = side
-                values[parameter.name] = parameter.lower if side == "lower" else parameter.upper
+                pinned[parameter.name] = "lower" if side < 0 else "upper"
+                values[parameter.name] = parameter.lower if side < 0 else parameter.upper
         if pinned:
             final_layout = layout.held({name: values[name] for name in pinned})
         more = _solve(
@@ -313,10 +312,9 @@ def _at_bounds(layout: ParameterLayout, u, params: Mapping[str, float], pinned: 
     """The parameters at a bound (``"lower"``/``"upper"``): those held there (``pinned``), the
     coordinates that ran off towards one, and a mixture's weights below 1e-6."""
     at_bound = dict(pinned)
-    for index, parameter in enumerate(layout.free):
-        side = near_bound(parameter.transform, float(u[index]), parameter.lower, parameter.upper)
+    for parameter, side in zip(layout.free, layout.bound_sides(u)):
         if side:
-            at_bound[parameter.name] = side
+            at_bound[parameter.name] = "lower" if side < 0 else "upper"
     if layout.weights_free:
         for name in layout.model.weight_names:
             if params[name] < 1e-6:

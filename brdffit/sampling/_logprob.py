@@ -33,11 +33,7 @@ class Target:
 
     @property
     def names(self) -> tuple[str, ...]:
-        return (
-            tuple(entry[0] for entry in self.layout.free)
-            + self.layout.weight_coordinates
-            + (("ln_sigma",) if self.nuisance else ())
-        )
+        return self.layout.coordinate_names + (("ln_sigma",) if self.nuisance else ())
 
 
 def _scaled_residuals(params, args, target: Target):
@@ -83,7 +79,7 @@ def _log_probability(theta, args, target: Target):
     for a, b, sign in target.ordered:  # same-family lobes labelled smooth to rough: no label switching
         log_prior = log_prior + jnp.where(sign * (theta[a] - theta[b]) < 0.0, 0.0, -jnp.inf)
     if layout.weights_free:  # a flat Dirichlet prior: every weight in [0, 1]
-        weights = jnp.stack([params[f"w_{k}"] for k in range(layout.n_lobes)])
+        weights = jnp.stack([params[name] for name in layout.model.weight_names])
         log_prior = log_prior + jnp.where(jnp.all((weights >= 0) & (weights <= 1)), 0.0, -jnp.inf)
     r = _scaled_residuals(params, args, target)
     log_scale = 0.0
