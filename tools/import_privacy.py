@@ -17,7 +17,7 @@ import
 * a private name of another package's module, the shared root's top-level modules included
   (``from ..report.json import _clean``, ``from .._caches import _FOLDER``).
 
-The same rule as ``tools/craft_metrics.py``'s count of private imports.  ``ignored_imports``
+``tools/craft_metrics.py`` counts private imports with this rule (``find_breaches``).  ``ignored_imports``
 lists the exceptions, whole (importer -> imported) imports, as in import-linter's own contracts.
 grimp's graph gives each import's module and line, not the names a ``from`` import takes (its
 ``line_contents`` is the first line only), so those are read from the importer's source.
@@ -84,6 +84,51 @@ def _from_statements(importer: str, line: int) -> list[tuple[str, list[str]]] | 
     return found
 
 
+def find_breaches(graph: grimp.ImportGraph, shared_root: str) -> list[dict[str, Any]]:
+    """Every import in ``graph`` that breaks the rule (the module docstring), one dict per breach:
+    importer, imported (the module, or ``module.name`` for a private name), line number and why."""
+    modules = set(graph.modules)
+    breaches = []
+    for importer in sorted(modules):
+        for imported in sorted(graph.find_modules_directly_imported_by(importer)):
+            for detail in graph.get_import_details(importer=importer, imported=imported):
+                line = detail["line_number"]
+                breaches += [
+                    {"importer": importer, "imported": what, "line_number": line, "why": why}
+                    for what, why in _breaches(importer, imported, line, modules, shared_root)
+                ]
+    return breaches
+
+
+def _package_of(module: str, shared_root: str) -> str:
+    parts = module.split(".")
+    if parts[0] != shared_root:
+        return parts[0]
+    if len(parts) > 2 or (len(parts) == 2 and _is_package(module)):
+        return ".".join(parts[:2])
+    return parts[0]
+
+
+def _breaches(importer: str, imported: str, line: int, modules: set[str], shared_root: str):
+    own, other = _package_of(importer, shared_root), _package_of(imported, shared_root)
+    if own == other:
+        return
+    below = imported.split(".")[len(other.split(".")) :]
+    if other != shared_root and any(_is_private(part) for part in below):
+        yield imported, "a private module of another package"
+        return
+    statements = _from_statements(importer, line)
+    if statements is None:
+        yield imported, "an import whose source could not be read"
+        return
+    for source, names in statements:
+        if source != imported:  # ``from package import module``: the module itself was checked above
+            continue
+        for name in names:
+            if _is_private(name) and f"{source}.{name}" not in modules:
+                yield f"{imported}.{name}", "a private name of another package's module"
+
+
 class PrivateImportsContract(Contract):
     """No module imports another package's private modules or names (the module docstring gives the rule).
 
@@ -111,48 +156,13 @@ class PrivateImportsContract(Contract):
             ignored_imports=self.ignored_imports,  # type: ignore[arg-type]
             unmatched_alerting=self.unmatched_ignored_imports_alerting,  # type: ignore[arg-type]
         )
-        modules = set(graph.modules)
-        breaches = []
-        for importer in sorted(modules):
-            for imported in sorted(graph.find_modules_directly_imported_by(importer)):
-                for detail in graph.get_import_details(importer=importer, imported=imported):
-                    breaches += [
-                        {"importer": importer, "imported": what, "line_number": detail["line_number"], "why": why}
-                        for what, why in self._breaches(importer, imported, detail["line_number"], modules)
-                    ]
+        breaches = find_breaches(graph, self.shared_root)
         return ContractCheck(
             kept=not breaches,
             warnings=list(removal.warnings),
             ignored_import_count=removal.ignored_import_count,
             metadata={"breaches": breaches},
         )
-
-    def _package_of(self, module: str) -> str:
-        parts = module.split(".")
-        if parts[0] != self.shared_root:
-            return parts[0]
-        if len(parts) > 2 or (len(parts) == 2 and _is_package(module)):
-            return ".".join(parts[:2])
-        return parts[0]
-
-    def _breaches(self, importer: str, imported: str, line: int, modules: set[str]):
-        own, other = self._package_of(importer), self._package_of(imported)
-        if own == other:
-            return
-        below = imported.split(".")[len(other.split(".")) :]
-        if other != self.shared_root and any(_is_private(part) for part in below):
-            yield imported, "a private module of another package"
-            return
-        statements = _from_statements(importer, line)
-        if statements is None:
-            yield imported, "an import whose source could not be read"
-            return
-        for source, names in statements:
-            if source != imported:  # ``from package import module``: the module itself was checked above
-                continue
-            for name in names:
-                if _is_private(name) and f"{source}.{name}" not in modules:
-                    yield f"{imported}.{name}", "a private name of another package's module"
 
     def render_broken_contract(self, check: ContractCheck) -> None:
         output.print_error("Private modules and names may be imported only from within their own package:", bold=False)
