@@ -153,7 +153,7 @@ def fit_batch(
         has_data=has_data,
         retry_steps=int(retry_steps),
         held_mask=held_mask,
-        gram=gram,  # pyright: ignore[reportArgumentType]  # set with a retry
+        gram=gram,
     )
     # a problem stopped at its step limit at its minimum (MINUIT's EDM test, as brdffit.fit) needs no retry
     by_edm = partial(accept_by_edm, layout, problems, values, cost, status, sides=sides)
@@ -167,7 +167,7 @@ def fit_batch(
         )
         better = (result_retry == 0) | (np.isfinite(cost_retry) & (cost_retry < cost[retry]))
         pick = retry[better]
-        u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]  # pyright: ignore[reportOptionalSubscript]  # set with a retry
+        u[pick], cost[pick], gram[pick] = u_retry[better], cost_retry[better], gram_retry[better]
         values[pick] = _values_in_model_order(layout, u_retry[better])
         sides[pick] = layout.bound_sides(u_retry[better])
         status[pick] = np.where(result_retry[better] == 0, RETRIED, NOT_CONVERGED)

@@ -347,6 +347,6 @@ def solve_phased(
             holds=tuple(h[running] for h in holds),
             **kwargs,  # pyright: ignore[reportArgumentType]  # keywords of _run
         )
-        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more  # pyright: ignore[reportOptionalSubscript]  # set while running
+        u[running], result[running], cost[running], gram[running] = u_more, result_more, cost_more, gram_more
         steps[running] += steps_more
     return BatchSolutions(u, result, steps, cost, gram)
