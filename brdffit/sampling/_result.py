@@ -85,7 +85,10 @@ class Posterior:
 
         if len(self.names) < 2:
             return np.ones((1, 1))
-        return np.atleast_2d(spearmanr(self.samples[:, : len(self.names)]).statistic)  # pyright: ignore[reportAttributeAccessIssue]  # scipy-stubs
+        rho = spearmanr(self.samples[:, : len(self.names)]).statistic  # pyright: ignore[reportAttributeAccessIssue]  # scipy-stubs
+        if np.ndim(rho) == 0:  # two columns: scipy gives their one coefficient, not the 2 × 2 matrix
+            return np.array([[1.0, rho], [rho, 1.0]])
+        return np.asarray(rho)
 
     def degenerate_pairs(self, limit: float = 0.95) -> list[tuple[str, str, float]]:
         """Pairs whose rank correlation exceeds ``limit`` in magnitude."""

@@ -417,3 +417,28 @@ def test_auto_steps_equal_a_fixed_run_and_stop_at_the_first_block_long_enough():
         d = posterior(m, "beckmann", steps=steps - AUTO_BLOCK, walkers=8, progress=False, seed=2).diagnostics
         tau = max(d["autocorr_time"].values())
         assert not (d["converged"] and d["steps"] - d["burn"] >= TAU_MARGIN * TAU_FACTOR * tau)
+
+
+def test_two_sampled_parameters_have_a_two_by_two_rank_correlation():
+    """scipy's spearmanr gives two columns' one coefficient, not their matrix: the report must still read it."""
+    from brdffit.sampling import Posterior
+
+    rng = np.random.default_rng(3)
+    a = rng.standard_normal((200, 8))
+    chain = np.stack([a, 2.0 * a + 0.01 * rng.standard_normal((200, 8))], axis=-1)  # b ≈ 2a: degenerate
+    post = Posterior(
+        model=None,
+        names=("a", "b"),
+        chain=chain,
+        log_prob=np.zeros((200, 8)),
+        burn=0,
+        thin=1,
+        likelihood="gaussian",
+        priors={},
+        fixed={},
+        fit=None,
+        diagnostics={"converged": True},
+    )
+    rho = post.rank_correlation()
+    assert rho.shape == (2, 2) and rho[0, 0] == rho[1, 1] == 1.0 and rho[0, 1] == rho[1, 0] > 0.99
+    assert [(x, y) for x, y, _ in post.degenerate_pairs()] == [("a", "b")]
