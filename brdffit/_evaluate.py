@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from functools import partial
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
@@ -15,6 +16,9 @@ from ._xla import jit
 from .geometry import directions_from_degrees
 from .models import Model, get
 from .models.registry import HORIZON
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @partial(jit, static_argnums=0)
@@ -29,11 +33,26 @@ def _resolve(model, params):
 
 
 @float64
-def evaluate(model: Model | str, params: Mapping[str, float], theta_i, phi_i, theta_o, phi_o) -> np.ndarray:
+def evaluate(
+    model: Model | str,
+    params: Mapping[str, float],
+    theta_i: ArrayLike,
+    phi_i: ArrayLike,
+    theta_o: ArrayLike,
+    phi_o: ArrayLike,
+) -> np.ndarray:
     """f_r in 1/sr at the given angles (degrees; θ from N, φ from X towards Y).
 
-    ``params`` may leave out parameters: their registry defaults are used.
-    Returns shape ``broadcast(angles)`` for mono models, ``(..., 3)`` for RGB.
+    Returns shape ``broadcast(angles)`` for mono models, ``(..., C)`` for C
+    channels (3 for RGB).
+
+    - ``model``: a ``Model``, or a registry name (``"beckmann"``, ``"ggx+blinn_phong"``),
+      which is the mono model (for RGB pass ``brdffit.models.get(name, channels=3)``).
+    - ``params``: parameter values by name, checked against the model's bounds; those left out
+      take their registry defaults (``Model.complete``).
+    - ``theta_i``, ``phi_i``: the direction of incidence ωi, degrees.
+    - ``theta_o``, ``phi_o``: the direction of reflection ωo, degrees.  The four angles broadcast
+      against each other.
 
     For example ``evaluate("beckmann", {"sigma": 0.3, "kd": 0.0, "ks": 1.0}, 30, 0, 30, 180)``
     is the lobe at θi = θo = 30° in the plane of incidence, in the mirror direction.
@@ -63,32 +82,45 @@ def evaluate_draws(model: Model, draws: Mapping[str, np.ndarray], theta_i, phi_i
     return np.asarray(_brdf_over_draws(model, {k: jnp.asarray(v) for k, v in values.items()}, wi, wo))
 
 
-def brdf_to_brdf_cos(brdf, theta):
+def brdf_to_brdf_cos(brdf: ArrayLike, theta: ArrayLike) -> np.ndarray:
     """f_r · cos θ (θ in degrees): what a renderer's ``eval`` often returns.
 
     Radiance per irradiance from a light at θi is f_r · cos θi, and so is
     Mitsuba 3's ``BSDF.eval`` (its ``wo`` argument is the direction to the
     light, brdffit's ωi; tested in ``test_reference_mitsuba.py``).  Pass the
     angle you mean.
+
+    - ``brdf``: f_r in 1/sr, shape (...) or, with a trailing channel axis, (..., C).
+    - ``theta``: the zenith angle θ in degrees, broadcasting against ``brdf`` without its channel axis.
     """
     return np.asarray(brdf) * _cos_degrees(theta, np.ndim(brdf))
 
 
-def brdf_cos_to_brdf(brdf_cos, theta):
-    """Inverse of ``brdf_to_brdf_cos``; θ must be below 90°."""
+def brdf_cos_to_brdf(brdf_cos: ArrayLike, theta: ArrayLike) -> np.ndarray:
+    """Inverse of ``brdf_to_brdf_cos``; θ must be below 90° (else ``ValueError``).
+
+    - ``brdf_cos``: f_r · cos θ in 1/sr, shape (...) or, with a trailing channel axis, (..., C).
+    - ``theta``: the zenith angle θ in degrees, broadcasting against ``brdf_cos`` without its channel axis.
+    """
     cos = _cos_degrees(theta, np.ndim(brdf_cos))
     if np.any(cos <= HORIZON):
         raise ValueError("cannot divide by cos θ at or beyond 90°")
     return np.asarray(brdf_cos) / cos
 
 
-def brdf_to_reflectance_factor(brdf):
-    """Reflectance factor R = π f_r: the ratio to a perfect Lambertian reflector."""
+def brdf_to_reflectance_factor(brdf: ArrayLike) -> np.ndarray:
+    """Reflectance factor R = π f_r: the ratio to a perfect Lambertian reflector.
+
+    - ``brdf``: f_r in 1/sr, any shape; R (dimensionless) has the same shape.
+    """
     return np.pi * np.asarray(brdf)
 
 
-def reflectance_factor_to_brdf(factor):
-    """f_r = R / π from a reflectance factor."""
+def reflectance_factor_to_brdf(factor: ArrayLike) -> np.ndarray:
+    """f_r = R / π in 1/sr from a reflectance factor.
+
+    - ``factor``: the reflectance factor R (dimensionless), any shape; f_r has the same shape.
+    """
     return np.asarray(factor) / np.pi
 
 
@@ -99,14 +131,22 @@ def _cos_degrees(theta, ndim):
 
 
 @float64
-def directional_albedo(model: Model | str, params: Mapping[str, float], theta_i, n_theta=256, n_phi=128) -> np.ndarray:
+def directional_albedo(
+    model: Model | str, params: Mapping[str, float], theta_i: ArrayLike, n_theta: int = 256, n_phi: int = 128
+) -> np.ndarray:
     """ρ(ωi) = ∫ f_r(ωi, ωo) cos θo dωo for incidence θi (degrees), φi = 0.
 
     Quadrature over the half vector h (``brdffit._quadrature.albedo_quadrature``:
     Gauss–Legendre in θh with nodes squared towards 0, uniform in φh):
     ωo = reflect(ωi, h) and dωo = 4 |ωi·h| dω_h, which resolves sharp lobes
-    that a grid over ωo would miss.  Returns one value per θi (per channel
-    for RGB).
+    that a grid over ωo would miss.  Returns one value per θi, shape (T,),
+    or (T, C) for C channels (3 for RGB).
+
+    - ``model``: a ``Model``, or a registry name (the mono model), as in ``brdffit.evaluate``.
+    - ``params``: parameter values by name; those left out take their registry defaults (``Model.complete``).
+    - ``theta_i``: the incidence zenith angle(s) in degrees, a number or a (T,) array.
+    - ``n_theta``: Gauss–Legendre nodes in θh (default 256).
+    - ``n_phi``: uniformly spaced azimuths φh (default 128); the rule has ``n_theta`` · ``n_phi`` nodes.
     """
     model, values = _resolve(model, params)
     results = []

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..data import Measurements
 from ..fitting import LOSSES, loss_terms, sample_mask
 from ..geometry import directions_from_degrees
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -72,12 +76,28 @@ class Problems:
         return (self.wi, self.wo, self.y, self.factor, self.offset, self.slope)
 
 
-def problems_from_arrays(wi, wo, values, *, stderr=None, weight=None, loss: str | None = None) -> Problems:
+def problems_from_arrays(
+    wi: ArrayLike,
+    wo: ArrayLike,
+    values: ArrayLike,
+    *,
+    stderr: ArrayLike | None = None,
+    weight: ArrayLike | None = None,
+    loss: str | None = None,
+) -> Problems:
     """Problems from arrays: ``wi``, ``wo`` (B, N, 3) or (N, 3) shared; ``values`` (B, N) or (B, N, C).
 
     ``weight`` (B, N) ≥ 0 masks samples (0 = unused, e.g. padding or a texel
     a light does not reach); ``stderr`` like ``values`` enables the chi2
     loss, which is then the default (else ``log``).
+
+    - ``wi``, ``wo``: unit vectors towards the light and the viewer (z along the normal); a sample
+      with either at or below the horizon (z ≤ 0) is unused.
+    - ``values``: f_r in 1/sr, C = 1 or 3 channels.
+    - ``stderr``: one sigma, shaped like ``values``, finite and > 0 wherever the weight is > 0
+      (default: none).
+    - ``weight``: broadcast to (B, N) (default 1 everywhere).
+    - ``loss``: a residual form of ``brdffit.LOSSES`` (default chi2 with ``stderr``, else log).
     """
     values = np.asarray(values, float)
     if values.ndim == 2:
@@ -135,7 +155,16 @@ def problems_from_measurements(
     theta_max: float | None = None,
     retro_hole: float | None = None,
 ) -> Problems:
-    """Pad several ``Measurements`` (any sample counts, same channels) into one batch."""
+    """Pad several ``Measurements`` (any sample counts, same channels) into one batch.
+
+    - ``measurements``: mono or RGB ``Measurements`` (not spectral: convert with
+      ``Measurements.to_rgb()``), one problem each, in order; padded to the largest sample count.
+    - ``loss``: a residual form of ``brdffit.LOSSES`` (default chi2 when every one has stderr, else
+      log); when only some have stderr it must be given, and not chi2.
+    - ``theta_max`` / ``retro_hole``: masks in degrees, as in ``brdffit.fit``: samples with θi or
+      θo above ``theta_max``, or ωi within ``retro_hole`` of ωo, get weight 0; each sample's own
+      ``weight`` is kept.
+    """
     measurements = list(measurements)
     if not measurements:
         raise ValueError("no measurements to fit")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -161,7 +161,12 @@ def _check_comparison_names(measurements, models, kwargs) -> None:
 
 
 def compare(
-    measurements: Measurements, models: Iterable[str], *, progress=None, workers: int = 1, **kwargs
+    measurements: Measurements,
+    models: Iterable[str],
+    *,
+    progress: Callable[[str], object] | None = None,
+    workers: int = 1,
+    **kwargs: Any,
 ) -> Comparison:
     """Fit each model (same loss and masks) and rank them; failures are listed, not raised.
 
@@ -170,6 +175,14 @@ def compare(
     solving, dominates a comparison and is single-threaded).  Processes are
     spawned, so a script that uses ``workers`` needs an
     ``if __name__ == "__main__":`` guard; the CLI uses two.
+
+    - ``measurements``: the data every model is fitted to.
+    - ``models``: registry names (``"beckmann"``, ``"ggx+ggx"``), each fitted with the channels
+      (and wavelengths) of ``measurements``.
+    - ``kwargs``: ``brdffit.fit``'s keywords (``init``, ``fix``, ``bounds``, ``loss``, ``theta_max``, …),
+      the same for every model; a name in ``fix``, ``init`` or ``bounds`` goes to the models that have
+      it, an option to the models it applies to, and one that no model has is a ``ValueError``.
+      Each fit runs with ``throw=False``: a fit that does not converge is ranked after the converged ones.
     """
     models = list(models)
     _check_comparison_names(measurements, models, kwargs)

@@ -7,7 +7,8 @@ from typing import Any
 
 from ..data import Measurements
 from ..models import Model, names
-from ._comparison import compare
+from ._comparison import Comparison, compare
+from ._result import FitResult
 from ._single import fit_model
 from ._solver import DEFAULT_ATOL, DEFAULT_RTOL
 
@@ -28,7 +29,7 @@ def fit(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     throw: bool = True,
-):
+) -> FitResult | Comparison:
     """Fit ``model`` to ``measurements`` by Levenberg–Marquardt; return a ``FitResult``.
 
     ``model`` is a name (``"beckmann"``, ``"ggx+blinn_phong"``), a ``Model``,

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -22,6 +22,9 @@ import numpy as np
 from .._compat import result_index, result_messages, result_names
 from .._numerics import float64
 from .._xla import jit
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
@@ -153,8 +156,8 @@ class ConvergenceError(RuntimeError):
 @float64
 def least_squares(
     residuals: Callable,
-    x0,
-    args=None,
+    x0: ArrayLike,
+    args: Any = None,
     *,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
@@ -168,6 +171,15 @@ def least_squares(
     vector.  The covariance is (JᵀJ)⁻¹ at the solution, times χ²/dof when
     ``scale_covariance`` (unknown noise scale, as lmfit and NIST do).
     Non-convergence raises ``ConvergenceError`` unless ``throw=False``.
+
+    - ``x0``: the starting point, a number or a (P,) array (made float64).
+    - ``args``: passed to ``residuals`` as its second argument: ``None`` or a pytree of arrays
+      (each leaf made a float64 array).
+    - ``rtol`` / ``atol``: the solver's relative and absolute tolerances (optimistix's
+      Levenberg–Marquardt; defaults ``DEFAULT_RTOL``, ``DEFAULT_ATOL``).
+    - ``max_steps``: the solver's step limit (default ``DEFAULT_MAX_STEPS``, 500).
+    - ``throw``: raise ``ConvergenceError`` (its ``.result`` the ``LeastSquaresResult`` reached)
+      when the solver does not converge; else inspect ``.converged``.
     """
     x0 = jnp.atleast_1d(jnp.asarray(x0, jnp.float64))
     args = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float64), args)

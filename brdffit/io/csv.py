@@ -29,14 +29,17 @@ import json
 import math
 import re
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from .._atomic import atomic_write
 from ..data import ANGLE_COLUMNS, RGB_COLUMNS, Measurements
+
+if TYPE_CHECKING:
+    import os
 
 _META = re.compile(r"^#\s*([A-Za-z_][\w.\-]*)\s*:\s?(.*)$")
 _KNOWN = (
@@ -272,8 +275,11 @@ def _read_text(path: Path) -> _Parsed:
     )
 
 
-def read_csv(path) -> Measurements:
-    """Read and validate a measurement CSV file (see the module docstring)."""
+def read_csv(path: str | os.PathLike[str]) -> Measurements:
+    """Read and validate a measurement CSV file (see the module docstring).
+
+    - ``path``: the file; it becomes the measurements' ``source``.
+    """
     path = Path(path)
     parsed = _read_fast(path)
     if parsed is None:  # something in the file is wrong or unusual: the line-by-line reader reads it, or says where
@@ -399,13 +405,21 @@ def _meta_text(value: Any) -> str:
 
 
 def write_csv(
-    measurements: Measurements, path, *, metadata: Mapping[str, Any] | None = None, comments=(), overwrite: bool = False
+    measurements: Measurements,
+    path: str | os.PathLike[str],
+    *,
+    metadata: Mapping[str, Any] | None = None,
+    comments: Iterable[str] = (),
+    overwrite: bool = False,
 ) -> Path:
-    """Write ``measurements`` as a CSV file, atomically.
+    """Write ``measurements`` as a CSV file, atomically; return its path.
 
     ``metadata`` (default: the measurements' own) becomes ``# key: value``
     lines; structured values are JSON.  Refuses an existing file unless
     ``overwrite`` is true, and never overwrites the measurements' source.
+
+    - ``path``: the file to write; its directory must exist.
+    - ``comments``: lines written first, each as ``# line``, before the metadata.
     """
     path = Path(path)
     metadata = dict(measurements.metadata if metadata is None else metadata)

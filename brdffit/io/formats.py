@@ -17,8 +17,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import import_module
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..data import Measurements
+
+if TYPE_CHECKING:
+    import os
 
 _SNIFF_BYTES = 4096
 
@@ -238,21 +242,29 @@ def detect(path, *, for_writing: bool = False) -> Format:
     return by_extension[0] if by_extension else FORMATS["csv"]
 
 
-def read_measurements(path, format: str | None = None) -> Measurements:
+def read_measurements(path: str | os.PathLike[str], format: str | None = None) -> Measurements:
     """Read a measurement file in any format of ``FORMATS`` (``None`` or ``"auto"``: recognise it).
 
     Every reader raises ``MeasurementFileError`` naming the file and the
     line (or byte) where it could not go on.
+
+    - ``path``: the file.
+    - ``format``: a name of ``FORMATS`` (``"csv"``, ``"astm"``, ``"merl"`` …), or ``None`` / ``"auto"``:
+      the format is recognised by the file's first bytes where they say, else by its extension.
     """
     chosen = detect(path) if format in (None, "auto") else format_named(format)
     return chosen.read(path)
 
 
-def write_measurements(measurements: Measurements, path, format: str | None = None, *, overwrite: bool = False) -> Path:
+def write_measurements(
+    measurements: Measurements, path: str | os.PathLike[str], format: str | None = None, *, overwrite: bool = False
+) -> Path:
     """Write ``measurements`` in ``format`` (``None`` or ``"auto"``: from the extension), atomically.
 
     An existing file is replaced only with ``overwrite``; the measurements'
-    own source file never is.
+    own source file never is.  Returns the path written.
+
+    - ``path``: the file to write; its directory must exist.
     """
     chosen = detect(path, for_writing=True) if format in (None, "auto") else format_named(format)
     return chosen.write(measurements, path, overwrite=overwrite)

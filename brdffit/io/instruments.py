@@ -13,12 +13,16 @@ negative zenith means the direction lies at azimuth + 180°.  The mapping is
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..data import Measurements
 from ._text import number as parse_number
 from .csv import MeasurementFileError
+
+if TYPE_CHECKING:
+    import os
 
 
 def _unsign(zenith, azimuth):
@@ -78,7 +82,7 @@ def read_merl_binary(path) -> Measurements:
     return read_merl_measurements(path)
 
 
-def read_instrument(path, format: str) -> Measurements:
+def read_instrument(path: str | os.PathLike[str], format: str) -> Measurements:
     """Read ``path`` in ``format``, a name of ``brdffit.io.FORMATS`` (``brdffit.read_measurements`` also
     recognises the format itself)."""
     from .formats import format_named

@@ -310,12 +310,17 @@ def compare_posteriors(
     progress: Callable[[str], None] | None = None,
     progress_bars: bool = False,
     draws: int = DRAWS,
-    **kwargs,
+    **kwargs: Any,
 ) -> Evidence:
     """Sample the posterior of every model in ``models`` and rank them by PSIS-LOO (``evidence``).
 
     ``kwargs`` go to every ``posterior`` call; ``progress`` is called with a
     line as each model starts, ``progress_bars`` shows emcee's bar for each.
+
+    - ``measurements``: the data every posterior is sampled from and its pointwise likelihood evaluated on.
+    - ``models``: registry names, sampled in order (a name given twice, once).
+    - ``draws``: the posterior draws, at most, at which each model's pointwise log-likelihood is
+      evaluated, evenly spaced over the chain kept after burn-in and thinning (default ``DRAWS``, 4,000).
     """
     from ._sampler import posterior
 

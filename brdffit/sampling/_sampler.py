@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import jax
 import numpy as np
@@ -44,6 +44,11 @@ from ._diagnostics import TAU_FACTOR, TAU_MARGIN, chain_diagnostics
 from ._logprob import LIKELIHOODS, Target, in_halves, likelihood_arguments
 from ._priors import Prior, default_prior, parse_prior
 from ._result import Posterior
+
+if TYPE_CHECKING:
+    import os
+
+    from ..models import Model
 
 
 def _resolve_priors(model, bounds, priors: Mapping[str, Any]) -> tuple[dict[str, Prior], dict[str, float]]:
@@ -105,7 +110,7 @@ def _run_until_converged(sampler, state, names, *, walkers, burn, thin, progress
 @float64
 def posterior(
     measurements: Measurements,
-    model,
+    model: Model | str,
     *,
     fit: FitResult | None = None,
     priors: Mapping[str, Any] | None = None,
@@ -120,7 +125,7 @@ def posterior(
     theta_max: float | None = None,
     retro_hole: float | None = None,
     options: Mapping[str, Any] | None = None,
-    checkpoint=None,
+    checkpoint: str | os.PathLike[str] | None = None,
     resume: bool = False,
     overwrite: bool = False,
 ) -> Posterior:
@@ -144,6 +149,23 @@ def posterior(
     with ``overwrite``.  ``resume=True`` continues a killed run from its
     checkpoint to the same total: the chain equals an uninterrupted run with
     the same seed, and ``diagnostics["resumed_at"]`` says where it resumed.
+
+    - ``model``: a registry name (made with the channels and wavelengths of ``measurements``
+      and ``options``) or a ``Model``.
+    - ``fit``: a ``FitResult`` of ``model`` to start the walkers around (its optimum, spread by
+      its standard errors); by default ``model`` is fitted first, with the loss that matches
+      ``likelihood``, the masks below and the parameters that ``fixed(…)`` priors fix.
+    - ``walkers``: emcee's walkers (default max(32, 2P + 2) for P sampled parameters, ``ln_sigma``
+      included); at least 2P.
+    - ``thin``: the draws keep every ``thin``-th step after burn-in (the chain keeps every step).
+    - ``seed``: seeds the walkers' starting ball and emcee's moves.
+    - ``progress``: show emcee's progress bar.
+    - ``theta_max`` / ``retro_hole``: masks in degrees, as in ``brdffit.fit``: samples with θi or
+      θo above ``theta_max``, or ωi within ``retro_hole`` of ωo, are left out; per-sample
+      ``weight`` 0 leaves a sample out too.
+    - ``options``: model options (``masking="correlated"``, ``thread_phi``) for a ``model`` given
+      by name; recorded in the result.
+    - ``resume``: continue the run saved in ``checkpoint`` (needs ``checkpoint``).
     """
     from ..models import get
 
